@@ -9,6 +9,7 @@ and the statistics of the force network.
 from .assembly import (
     DofMap,
     body_residuals,
+    cell_stress,
     delassus,
     dof_map,
     equilibrium_matrix,
@@ -39,6 +40,7 @@ __all__ = [
     "DofMap",
     "relative_velocity",
     "body_residuals",
+    "cell_stress",
     "structure",
     "Structure",
     "rattlers",

@@ -54,6 +54,7 @@ __all__ = [
     "delassus",
     "relative_velocity",
     "body_residuals",
+    "cell_stress",
 ]
 
 KIND_TRANSLATION = 0
@@ -346,3 +347,22 @@ def body_residuals(
     H = equilibrium_matrix(network, fr)
     F = load_vector(network, fr)
     return (H @ rr[:, :m].ravel() + F) / dof_map(network, fr).scale
+
+
+def cell_stress(network: ContactNetwork, r: ArrayLike | None = None) -> NDArray[np.float64]:
+    """Love--Weber mean stress ``sym(sum_a f_a (x) b_a) / V`` (compression positive).
+
+    ``f_a`` is the global force on j from the local reaction ``r`` (default the
+    network's forces), ``b_a`` the minimum-image branch vector
+    (:attr:`ContactNetwork.branch_vectors`), ``V`` the periodic cell volume (area
+    in 2D). This is what the cell rows of H times r give, divided by V.
+    """
+    if network.cell is None:
+        raise NetworkError("cell_stress: the network has no periodic cell; use contactopt.stress for a box")
+    rr = network.forces if r is None else np.asarray(r, dtype=float)
+    if rr is None:
+        raise NetworkError("cell_stress: the network carries no forces; pass r")
+    rr = rr.reshape(network.n_contacts, -1)
+    f = np.einsum("akl,ak->al", network.basis[:, : rr.shape[1]], rr)
+    s = np.einsum("ak,al->kl", f, network.branch_vectors) / network.cell.volume
+    return 0.5 * (s + s.T)
