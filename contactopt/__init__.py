@@ -21,6 +21,7 @@ from .bodies import Cylinder, Wall
 from .detect import detect_contacts, detect_pairs
 from .errors import ContactoptError, FormatError, NetworkError, OptionError
 from .network import ContactNetwork, PeriodicCell
+from .static import Mechanism, StaticProblem, StaticResult, Status, solve_static
 from .structure import Structure, rattlers, structure
 
 __version__ = "0.1.0"
@@ -44,6 +45,11 @@ __all__ = [
     "structure",
     "Structure",
     "rattlers",
+    "solve_static",
+    "StaticProblem",
+    "StaticResult",
+    "Status",
+    "Mechanism",
     "ContactoptError",
     "NetworkError",
     "FormatError",

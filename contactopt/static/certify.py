@@ -1,0 +1,137 @@
+"""Infeasibility certificates: check a candidate mechanism, or find one.
+
+No static solution exists when the NNLS optimum ``min 1/2 ||H r + F||^2, r in
+K`` is positive. Its residual ``v = H r* + F`` then satisfies (optimality)
+``H^T v in K*`` and ``r* . H^T v = 0``, hence ``F . v = ||v||^2 > 0``: a
+virtual velocity compatible with the contacts along which the loads do
+positive work. :func:`check_certificate` verifies those two conditions for any
+candidate ``v`` from the problem alone; :func:`find_mechanism` takes the
+residual of a best-effort solution; if it does not verify, for polyhedral cones
+(frictionless, 2D friction) it solves the exact Farkas LP with HiGHS, and
+otherwise the NNLS QP with Clarabel, whose residual is the candidate. For 3D
+cones a weakly infeasible problem may have no certificate: the solve is then
+reported as inaccurate, not infeasible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from .problem import StaticProblem
+from .result import Mechanism
+
+__all__ = ["check_certificate", "find_mechanism", "lp_certificate", "CERT_TOL"]
+
+CERT_TOL = 1e-6
+"""Largest relative dual-cone violation accepted for a certificate."""
+
+
+def check_certificate(problem: StaticProblem, v: NDArray[np.float64], tol: float = CERT_TOL) -> Mechanism | None:
+    """The :class:`Mechanism` for scaled residual ``v`` if it proves infeasibility.
+
+    Conditions: ``F . v > 0`` by more than round-off, and every contact's
+    dual-cone violation of ``u = H^T v`` at most ``tol * max |u|`` (with
+    ``max |u| = 0`` allowed: a pure load imbalance on a free DOF).
+    """
+    v = np.asarray(v, dtype=float)
+    work = float(problem.F @ v)
+    scale = float(np.linalg.norm(problem.F) * np.linalg.norm(v))
+    if not (work > 1e-10 * scale and work > 0):
+        return None
+    u = problem.H.T @ v
+    umax = float(np.abs(u).max(initial=0.0))
+    viol = float(problem.dual_cone_violation(u).max(initial=0.0))
+    rel = max(0.0, viol / umax) if umax > 0 else 0.0
+    if rel > tol:
+        return None
+    # physical virtual velocity: Ht^T v = H^T (D v), so v_phys = D v
+    vphys = v / problem.dofs.scale
+    speed = np.abs(v)  # translation entries are velocities; rotation rows are |w| R
+    vmax = float(speed.max())
+    moving_dofs = speed > Mechanism.MOVING_TOL * vmax
+    bodies = problem.dofs.body[moving_dofs]
+    moving = np.unique(bodies[bodies >= 0])
+    tmax = float(np.abs(vphys[problem.dofs.kind == 0]).max(initial=0.0)) or vmax
+    n_p = problem.network.n_particles if problem.network is not None else int(problem.dofs.particle_translation.shape[0])
+    return Mechanism(
+        v=vphys / tmax,
+        work=work * problem.f_ref / tmax,
+        dual_violation=rel,
+        moving=moving.astype(np.int64),
+        n_particles=n_p,
+    )
+
+
+def lp_certificate(problem: StaticProblem) -> NDArray[np.float64] | None:
+    """Exact Farkas certificate of a polyhedral problem by an LP (HiGHS).
+
+    ``max F . v`` subject to ``H^T v in K*`` and ``-1 <= v <= 1``, with ``K* =
+    {G^T y : y >= 0}`` for the polyhedral cone ``K = {r : G r >= 0}``
+    (frictionless: ``H^T v >= 0``). A positive optimum proves infeasibility.
+    """
+    from scipy.optimize import linprog
+
+    from .cones import is_polyhedral, linear_rows
+
+    if not is_polyhedral(problem):
+        return None
+    n_dof = problem.n_dof
+    HT = problem.H.T.tocsr()
+    if problem.m == 1:
+        res = linprog(-problem.F, A_ub=-HT, b_ub=np.zeros(HT.shape[0]), bounds=(-1.0, 1.0), method="highs")
+        v = res.x if res.status == 0 else None
+    else:
+        G = linear_rows(problem)
+        A_eq = sp.hstack([HT, -G.T.tocsr()], format="csr")
+        c = np.concatenate([-problem.F, np.zeros(G.shape[0])])
+        bounds = [(-1.0, 1.0)] * n_dof + [(0.0, None)] * G.shape[0]
+        res = linprog(c, A_eq=A_eq, b_eq=np.zeros(A_eq.shape[0]), bounds=bounds, method="highs")
+        v = res.x[:n_dof] if res.status == 0 else None
+    if v is None or not (-res.fun > 1e-9 * float(np.abs(problem.F).sum())):
+        return None
+    return np.asarray(v, dtype=float)
+
+
+def find_mechanism(
+    problem: StaticProblem,
+    r: NDArray[np.float64] | None = None,
+    certificate: NDArray[np.float64] | None = None,
+    need_forces: bool = False,
+) -> tuple[Mechanism | None, NDArray[np.float64] | None]:
+    """A verified mechanism for a problem that a solve left unbalanced.
+
+    Candidates, in order: a backend's own ``certificate`` (e.g. a Farkas ray);
+    the residual of ``r``; for polyhedral cones the exact LP certificate
+    (:func:`lp_certificate`); the residual of a tight Clarabel NNLS.
+
+    Parameters
+    ----------
+    r : scaled reactions of the failed solve, or None.
+    certificate : a backend's candidate virtual velocity (scaled), or None.
+    need_forces : also compute the NNLS minimiser, the best-effort forces of an
+        infeasible problem (when ``r`` is not already an NNLS iterate).
+
+    Returns
+    -------
+    mechanism : Mechanism or None
+    r_nnls : ndarray or None
+        The scaled NNLS minimiser when it was computed.
+    """
+    from . import clarabel_
+
+    mech = None
+    for cand in (certificate, None if r is None else problem.residual(r)):
+        if cand is not None and mech is None:
+            mech = check_certificate(problem, cand)
+    if mech is None:
+        v = lp_certificate(problem)
+        if v is not None:
+            mech = check_certificate(problem, v)
+    if mech is not None and not need_forces:
+        return mech, None
+    r_nnls = clarabel_.solve_nnls_exact(problem)
+    if mech is None:
+        mech = check_certificate(problem, problem.residual(r_nnls))
+    return mech, r_nnls

@@ -1,0 +1,170 @@
+"""Clarabel backend (interior point, conic): every static formulation, 2D and 3D cones.
+
+Build
+-----
+Clarabel solves ``min 1/2 x^T P x + q^T x`` s.t. ``A x + s = b``, ``s in K``.
+With ``x = r`` (scaled reactions):
+
+* equilibrium ``H r + F = 0``: rows ``A = H``, ``b = -F``, zero cone;
+* polyhedral cone rows ``G r >= 0``: ``A = -G``, ``b = 0``, nonnegative cone;
+* 3D Coulomb cones ``S_a r in SOC(3)``: ``A = -S``, ``b = 0``, one SOC per contact.
+
+NNLS is lifted, ``x = (r, y)`` with ``y = H r + F`` and ``P = blkdiag(0, I)``,
+which keeps the KKT system as sparse as H itself. ``feasibility`` has ``P = 0``;
+``min_norm`` ``P = I``; ``min_compliance`` ``P = diag(C)``; ``nearest`` ``P = I,
+q = -r_ref``.
+
+Recover
+-------
+``x[:n_c*m]`` are the reactions. On primal infeasibility of a constrained
+formulation, the dual ray's equilibrium block ``z_eq`` satisfies ``H^T z_eq in
+K*`` and ``F . z_eq > 0``: it is returned as ``info["certificate"]`` for
+contactopt to verify.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from .cones import linear_rows, soc_rows
+from .problem import StaticProblem
+from .result import RawSolution, Status
+
+__all__ = ["OPTIONS", "unsupported", "solve", "solve_nnls_exact"]
+
+OPTIONS = {
+    "max_threads": "Clarabel worker threads (default 1)",
+    "verbose": "print Clarabel's iteration log",
+    "eps": "Clarabel tol_feas / tol_gap_abs / tol_gap_rel (default min(1e-8, tol/100))",
+}
+
+_STATUS = {
+    "Solved": Status.SOLVED,
+    "AlmostSolved": Status.INACCURATE,
+    "PrimalInfeasible": Status.INFEASIBLE,
+    "AlmostPrimalInfeasible": Status.INFEASIBLE,
+    "DualInfeasible": Status.NUMERICAL_ERROR,
+    "AlmostDualInfeasible": Status.NUMERICAL_ERROR,
+    "MaxIterations": Status.MAX_ITER,
+    "MaxTime": Status.MAX_ITER,
+    "NumericalError": Status.NUMERICAL_ERROR,
+    "InsufficientProgress": Status.NUMERICAL_ERROR,
+}
+
+
+def unsupported(problem: StaticProblem, formulation: str, method: str) -> str | None:
+    return None
+
+
+def _cone_blocks(problem: StaticProblem, n_x: int) -> tuple[list[sp.spmatrix], list[NDArray[np.float64]], list[Any]]:
+    import clarabel
+
+    n = problem.n_contacts * problem.m
+    pad = n_x - n
+    G = linear_rows(problem)
+    blocks: list[sp.spmatrix] = [sp.hstack([-G, sp.csr_matrix((G.shape[0], pad))]) if pad else -G]
+    rhs = [np.zeros(G.shape[0])]
+    cones: list[Any] = [clarabel.NonnegativeConeT(G.shape[0])]
+    if problem.m == 3:
+        S = soc_rows(problem)
+        blocks.append(sp.hstack([-S, sp.csr_matrix((S.shape[0], pad))]) if pad else -S)
+        rhs.append(np.zeros(S.shape[0]))
+        cones.extend(clarabel.SecondOrderConeT(3) for _ in range(problem.n_contacts))
+    return blocks, rhs, cones
+
+
+def _settings(tol: float, max_iter: int | None, options: dict[str, Any]) -> Any:
+    import clarabel
+
+    st = clarabel.DefaultSettings()
+    st.verbose = bool(options.get("verbose", False))
+    st.max_threads = int(options.get("max_threads", 1))
+    eps = float(options.get("eps", min(1e-8, tol / 100.0)))
+    st.tol_feas = st.tol_gap_abs = st.tol_gap_rel = eps
+    st.tol_infeas_abs = st.tol_infeas_rel = min(st.tol_infeas_abs, eps)
+    if max_iter is not None:
+        st.max_iter = int(max_iter)
+    return st
+
+
+def _assemble(
+    problem: StaticProblem, formulation: str, options: dict[str, Any]
+) -> tuple[sp.csc_matrix, NDArray[np.float64], sp.csc_matrix, NDArray[np.float64], list[Any], int]:
+    import clarabel
+
+    n = problem.n_contacts * problem.m
+    H, F = problem.H, problem.F
+    n_dof = H.shape[0]
+    if formulation == "nnls":
+        n_x = n + n_dof
+        P = sp.block_diag([sp.csr_matrix((n, n)), sp.identity(n_dof)], format="csc")
+        q = np.zeros(n_x)
+        A_eq = sp.hstack([H, -sp.identity(n_dof)])
+        b_eq = -F
+    else:
+        n_x = n
+        q = np.zeros(n)
+        if formulation == "feasibility":
+            P = sp.csc_matrix((n, n))
+        elif formulation == "min_norm":
+            P = sp.identity(n, format="csc")
+        elif formulation == "min_compliance":
+            assert problem.compliance is not None
+            P = sp.diags(np.repeat(problem.compliance, problem.m), format="csc")
+        elif formulation == "nearest":
+            P = sp.identity(n, format="csc")
+            q = -np.asarray(options["reference"], dtype=float)
+        else:  # pragma: no cover - solve_static validates formulations
+            raise ValueError(formulation)
+        A_eq = H
+        b_eq = -F
+    blocks, rhs, cones = _cone_blocks(problem, n_x)
+    A = sp.vstack([A_eq, *blocks], format="csc")
+    b = np.concatenate([b_eq, *rhs])
+    cones = [clarabel.ZeroConeT(n_dof), *cones] if n_dof else cones
+    if not n_dof:
+        A = sp.vstack(blocks, format="csc")
+        b = np.concatenate(rhs)
+    return sp.triu(P, format="csc"), q, A, b, cones, n_dof
+
+
+def solve(
+    problem: StaticProblem,
+    formulation: str,
+    method: str,
+    tol: float,
+    max_iter: int | None,
+    callback: Callable[[dict[str, Any]], None] | None,
+    options: dict[str, Any],
+) -> RawSolution:
+    """Build, solve with Clarabel, recover the reactions (module docstring)."""
+    import clarabel
+
+    P, q, A, b, cones, n_dof = _assemble(problem, formulation, options)
+    solver = clarabel.DefaultSolver(P, q, A, b, cones, _settings(tol, max_iter, options))
+    sol = solver.solve()
+    name = str(sol.status).split(".")[-1]
+    status = _STATUS.get(name, Status.NUMERICAL_ERROR)
+    n = problem.n_contacts * problem.m
+    x = np.asarray(sol.x, dtype=float)
+    info: dict[str, Any] = {"backend_status": name, "objective": float(sol.obj_val)}
+    if status is Status.INFEASIBLE and formulation != "nnls":
+        z = np.asarray(sol.z, dtype=float)
+        info["certificate"] = z[:n_dof]
+    r = x[:n] if x.size >= n and np.all(np.isfinite(x[:n])) else np.zeros(n)
+    if callback is not None:
+        try:
+            callback({"iteration": int(sol.iterations), "residual": problem.equilibrium_residual(r), "r": r})
+        except StopIteration:
+            return RawSolution(r, Status.STOPPED, "stopped by callback", int(sol.iterations), info)
+    return RawSolution(r, status, f"Clarabel: {name}", int(sol.iterations), info)
+
+
+def solve_nnls_exact(problem: StaticProblem) -> NDArray[np.float64]:
+    """Scaled NNLS minimiser by Clarabel at tight tolerance (for certificates)."""
+    raw = solve(problem, "nnls", "clarabel", 1e-10, 200, None, {"eps": 1e-10})
+    return raw.r

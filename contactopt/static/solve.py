@@ -1,0 +1,236 @@
+"""The front door for static forces: :func:`solve_static`.
+
+Formulations (DESIGN.md section 3; ``K`` the cone of each contact)
+------------------------------------------------------------------
+``"nnls"``
+    ``min 1/2 ||H r + F||^2`` over ``r in K``: zero at a static solution,
+    positive when none exists (its residual is then the mechanism).
+``"feasibility"``
+    find ``r in K`` with ``H r + F = 0``.
+``"min_norm"``
+    ``min 1/2 ||r||^2`` subject to the feasibility constraints.
+``"min_compliance"``
+    ``min 1/2 r^T C r``, ``C = diag(1/k_n)`` (option ``stiffness``), subject
+    to the same: the small-strain elastic limit of linear springs.
+``"nearest"``
+    ``min 1/2 ||r - r_ref||^2`` subject to the same (option ``reference``, an
+    (n_c, m) array of forces in newtons; default the network's own forces): the
+    admissible force set closest to measured forces.
+
+Methods
+-------
+``"transfer"`` (the paper's relaxation, projected Gauss--Seidel on NNLS),
+``"transfer_accel"`` (its accelerated variant), ``"clarabel"``, ``"osqp"``,
+``"highs"`` (scipy's linprog), ``"cvxpy"`` and ``"scipy_nnls"``. Defaults:
+``nnls -> transfer``, ``feasibility -> highs`` (frictionless or 2D; Clarabel
+for 3D cones), the selections -> ``clarabel``.
+
+Tolerance
+---------
+``tol`` has one meaning for every method: the target of
+:meth:`StaticResult.equilibrium_residual`, the largest per-body residual
+max(|f|, |tau|/R) over the mean normal force ``<N>``. A result is ``solved``
+only when contactopt's own residual and cone violation are both <= ``tol``,
+whatever the backend said. Otherwise an infeasibility certificate is sought
+(:mod:`contactopt.static.certify`): ``infeasible`` when one verifies, else the
+backend's ``max_iter``/``numerical_error``, or ``inaccurate``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+from typing import Any, Callable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import OptionError
+from ..network import ContactNetwork
+from .certify import find_mechanism
+from .problem import StaticProblem
+from .result import RawSolution, StaticResult, Status
+
+__all__ = ["solve_static", "FORMULATIONS", "METHODS", "default_method"]
+
+FORMULATIONS = ("nnls", "feasibility", "min_norm", "min_compliance", "nearest")
+
+METHODS: dict[str, str] = {
+    "transfer": "contactopt.static.transfer",
+    "transfer_accel": "contactopt.static.transfer",
+    "clarabel": "contactopt.static.clarabel_",
+    "osqp": "contactopt.static.osqp_",
+    "highs": "contactopt.static.highs_",
+    "cvxpy": "contactopt.static.cvxpy_",
+    "scipy_nnls": "contactopt.static.nnls_",
+}
+"""Method name -> backend module. A backend module defines ``OPTIONS`` (valid
+option keys with one-line descriptions), ``unsupported(problem, formulation,
+method) -> str | None`` (a reason, or None when it can solve it) and
+``solve(problem, formulation, method, tol, max_iter, callback, options) ->
+RawSolution`` (scaled units)."""
+
+COMMON_OPTIONS = {
+    "stiffness": "normal contact stiffness k_n (scalar or per contact) for min_compliance",
+    "reference": "reference forces (n_c, m) in newtons for 'nearest' (default: the network's forces)",
+    "f_ref": "force unit of the scaled problem (default: load per loaded contact)",
+}
+
+
+def default_method(formulation: str, problem: StaticProblem) -> str:
+    """The documented default method of a formulation (module docstring)."""
+    if formulation == "nnls":
+        return "transfer"
+    if formulation == "feasibility":
+        dim = problem.dofs.particle_translation.shape[1]
+        return "highs" if (problem.m == 1 or dim == 2) else "clarabel"
+    return "clarabel"
+
+
+def _backend(method: str) -> Any:
+    if method not in METHODS:
+        raise OptionError(f"solve_static: unknown method {method!r}; available: {', '.join(sorted(METHODS))}")
+    return importlib.import_module(METHODS[method])
+
+
+def solve_static(
+    network: ContactNetwork | StaticProblem,
+    formulation: str = "nnls",
+    method: str | None = None,
+    friction: bool = False,
+    tol: float = 1e-6,
+    max_iter: int | None = None,
+    callback: Callable[[dict[str, Any]], None] | None = None,
+    options: dict[str, Any] | None = None,
+) -> StaticResult:
+    """Contact forces in static equilibrium, or a proof that none exist.
+
+    Parameters
+    ----------
+    network : ContactNetwork or StaticProblem
+        The contact network (with its loads), or a prebuilt problem.
+    formulation : str
+        One of :data:`FORMULATIONS` (module docstring); default ``"nnls"``.
+    method : str, optional
+        One of :data:`METHODS`; default :func:`default_method`.
+    friction : bool
+        Coulomb friction with the network's ``mu`` (ignored for a prebuilt
+        problem, which fixes it).
+    tol : float
+        Target largest per-body residual max(|f|, |tau|/R) / <N>.
+    max_iter : int, optional
+        Iteration cap (sweeps, IPM iterations); backend default when None.
+    callback : callable, optional
+        Called after each iteration (sweep) with a dict of the iterate's
+        figures (keys at least ``iteration`` and ``residual``); raising
+        ``StopIteration`` ends the solve with status ``stopped``.
+    options : dict, optional
+        Backend settings; unknown keys raise an error listing the valid ones.
+
+    Returns
+    -------
+    StaticResult
+        ``.r`` (n_c, m) in newtons, ``.status``, ``.mechanism`` when infeasible,
+        and methods that recompute the residuals from the problem.
+
+    Raises
+    ------
+    OptionError
+        Unknown formulation, method or option; a method that cannot solve the
+        formulation (the message says which can).
+
+    Examples
+    --------
+    >>> from contactopt.library import disk_in_corner
+    >>> res = solve_static(disk_in_corner(), method="clarabel", formulation="feasibility")
+    >>> res.status.value, round(float(res.r[0, 0]), 6)
+    ('solved', 0.707107)
+    """
+    if formulation not in FORMULATIONS:
+        raise OptionError(f"solve_static: unknown formulation {formulation!r}; available: {', '.join(FORMULATIONS)}")
+    if not (np.isfinite(tol) and tol > 0):
+        raise OptionError(f"solve_static: tol must be a positive number, got {tol}")
+    opts = dict(options or {})
+    t0 = time.perf_counter()
+    if isinstance(network, StaticProblem):
+        problem = network
+    else:
+        problem = StaticProblem.from_network(
+            network, friction, stiffness=opts.get("stiffness"), f_ref=opts.get("f_ref"))
+    if formulation == "min_compliance" and problem.compliance is None:
+        raise OptionError("solve_static: formulation 'min_compliance' needs options={'stiffness': k_n}")
+    method = default_method(formulation, problem) if method is None else method
+    backend = _backend(method)
+    valid = {**COMMON_OPTIONS, **backend.OPTIONS}
+    unknown = sorted(set(opts) - set(valid))
+    if unknown:
+        raise OptionError(
+            f"solve_static: unknown option(s) {unknown} for method {method!r}; valid: {', '.join(sorted(valid))}"
+        )
+    reason = backend.unsupported(problem, formulation, method)
+    if reason is not None:
+        able = [m for m in sorted(METHODS) if _backend(m).unsupported(problem, formulation, m) is None]
+        raise OptionError(f"solve_static: method {method!r} cannot solve {formulation!r}: {reason}; "
+                          f"methods that can: {', '.join(able)}")
+    if formulation == "nearest":
+        ref = opts.get("reference")
+        if ref is None:
+            if problem.network is None or problem.network.forces is None:
+                raise OptionError("solve_static: 'nearest' needs options={'reference': forces} or a network with forces")
+            ref = problem.network.forces[:, : problem.m]
+        opts["reference"] = _reference(ref, problem)
+    build = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    raw: RawSolution = backend.solve(problem, formulation, method, tol, max_iter, callback, opts)
+    return _finish(problem, raw, formulation, method, tol, build, time.perf_counter() - t1)
+
+
+def _reference(ref: ArrayLike, problem: StaticProblem) -> np.ndarray:
+    arr = np.asarray(ref, dtype=float)
+    arr = arr.reshape(problem.n_contacts, -1)
+    if arr.shape[1] < problem.m:
+        arr = np.hstack([arr, np.zeros((arr.shape[0], problem.m - arr.shape[1]))])
+    return arr[:, : problem.m].ravel() / problem.f_ref
+
+
+def _finish(
+    problem: StaticProblem, raw: RawSolution, formulation: str, method: str, tol: float,
+    build: float, solve: float,
+) -> StaticResult:
+    r = np.asarray(raw.r, dtype=float).ravel()
+    status, message, mech = raw.status, raw.message, None
+    ok = (
+        np.all(np.isfinite(r))
+        and problem.equilibrium_residual(r) <= tol
+        and problem.cone_violation(r) <= tol
+    )
+    if status is Status.STOPPED:
+        pass
+    elif ok:
+        if status is not Status.SOLVED:
+            message = f"{message} (residual {problem.equilibrium_residual(r):.2e} <N> meets tol)"
+        status = Status.SOLVED
+    else:
+        t2 = time.perf_counter()
+        mech, r_nnls = find_mechanism(problem, r if np.all(np.isfinite(r)) else None,
+                                      raw.info.get("certificate"), need_forces=formulation != "nnls")
+        solve += time.perf_counter() - t2
+        if mech is not None:
+            if r_nnls is not None:
+                r = r_nnls
+            status = Status.INFEASIBLE
+            message = (f"no static solution: the loads do positive work along a mechanism of "
+                       f"{mech.moving_particles.size} particles (backend said: {raw.message})")
+        else:
+            if not np.all(np.isfinite(r)):
+                status = Status.NUMERICAL_ERROR
+            elif status in (Status.SOLVED, Status.INFEASIBLE):
+                status = Status.INACCURATE
+            message = (f"{raw.message}; contactopt residual {problem.equilibrium_residual(r):.2e} <N>, "
+                       f"cone violation {problem.cone_violation(r):.2e} (tol {tol:g}), no certificate verified")
+    R = r.reshape(problem.n_contacts, problem.m) * problem.f_ref
+    return StaticResult(
+        r=R, status=status, message=message, method=method, formulation=formulation,
+        iterations=raw.iterations, build_time=build, solve_time=solve, problem=problem, tol=tol,
+        mechanism=mech, info=raw.info,
+    )
