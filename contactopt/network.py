@@ -466,7 +466,11 @@ class ContactNetwork:
                     )
                 for a in off:
                     self.repairs.append(f"renormalised the normal of contact {a} (|n| was {length[a]:.9g})")
-            nrm = nrm / length[:, None]
+            # renormalise only beyond round-off, so that stored unit normals
+            # come back bit for bit from files
+            fix = np.abs(length - 1.0) > 4 * np.finfo(float).eps
+            nrm = nrm.copy()
+            nrm[fix] = nrm[fix] / length[fix, None]
             mis = np.linalg.norm(nrm - geo_n, axis=1)
             off = np.flatnonzero(mis > ALIGN_TOL)
             if off.size:

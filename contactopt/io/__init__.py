@@ -1,0 +1,226 @@
+"""Reading and writing contact networks: one front door, one module per format.
+
+:func:`read` takes a file, a list of files, or a folder holding a format's
+files, infers the format from the files themselves (extension, header line,
+format tag) unless ``format=`` is given, and passes its keyword options to
+that format's reader. :func:`write` infers the format from the destination's
+suffix. When the format cannot be inferred, the error lists what was found
+and the formats available.
+
+========================  =======  =======  ======================================
+format                    read     write    files
+========================  =======  =======  ======================================
+``npz``                   yes      yes      ``*.npz`` (:mod:`.native`)
+``json``                  yes      yes      ``*.json`` with a contactopt format tag
+``node-link``             yes      yes      ``*.graph.json`` (:mod:`.graph`)
+``graphml``               yes      yes      ``*.graphml``
+========================  =======  =======  ======================================
+
+Formats register themselves in :data:`FORMATS`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import FormatError, OptionError
+from ..network import ContactNetwork
+from . import graph, native
+from ._files import PathLike
+
+__all__ = ["read", "write", "FORMATS", "Format", "sniff"]
+
+
+@dataclass(frozen=True)
+class Format:
+    """A file format: how to read it, how to write it, which files are its own.
+
+    Attributes
+    ----------
+    name : str
+        The ``format=`` value.
+    description : str
+        One line for messages and docs.
+    reader : callable or None
+        ``reader(paths, **options) -> ContactNetwork``; ``paths`` is the list of
+        the files (main files and sidecars) given to :func:`read`.
+    writer : callable or None
+        ``writer(network, path, **options) -> Path | list[Path]``.
+    suffixes : tuple of str
+        Destination suffixes that select this format in :func:`write`.
+    """
+
+    name: str
+    description: str
+    reader: Callable[..., ContactNetwork] | None
+    writer: Callable[..., Any] | None
+    suffixes: tuple[str, ...] = ()
+
+
+def _single(fn: Callable[..., ContactNetwork], name: str) -> Callable[..., ContactNetwork]:
+    def reader(paths: Sequence[Path], **options: Any) -> ContactNetwork:
+        main = [p for p in paths if sniff(p) == name]
+        if len(main) != 1:
+            raise FormatError(f"{name}: expected exactly one {name} file, got {[str(p) for p in paths]}")
+        return fn(main[0], **options)
+
+    return reader
+
+
+FORMATS: dict[str, Format] = {
+    "npz": Format("npz", "contactopt .npz archive", _single(native.read_npz, "npz"), native.write_npz, (".npz",)),
+    "json": Format("json", "contactopt JSON document", _single(native.read_json, "json"), native.write_json,
+                   (".json",)),
+    "node-link": Format("node-link", "networkx node-link JSON", _single(graph.read_node_link, "node-link"),
+                        graph.write_node_link, (".graph.json",)),
+    "graphml": Format("graphml", "networkx GraphML", _single(graph.read_graphml, "graphml"), graph.write_graphml,
+                      (".graphml",)),
+}
+
+SNIFFERS: list[Callable[[Path, str], str | None]] = []
+"""Format modules add ``sniffer(path, head) -> format name | "aux" | None``;
+``head`` is the file's first 4 kB decoded as text (empty for binary files)."""
+
+
+def _head(path: Path) -> tuple[bytes, str]:
+    with open(path, "rb") as fh:
+        raw = fh.read(4096)
+    try:
+        return raw, raw.decode("utf-8")
+    except UnicodeDecodeError:
+        # a 4 kB cut may split a multi-byte character
+        return raw, raw[:-4].decode("utf-8", errors="replace") if len(raw) == 4096 else ""
+
+
+def sniff(path: PathLike) -> str | None:
+    """The format of one file, ``"aux"`` for a recognised sidecar (parameters,
+    summaries), or None when unknown."""
+    p = Path(path)
+    raw, head = _head(p)
+    name = p.name.lower()
+    if raw.startswith(b"PK") and name.endswith(".npz"):
+        return "npz"
+    if name.endswith(".graphml") or head.lstrip().startswith("<?xml") and "<graphml" in head:
+        return "graphml"
+    for sniffer in SNIFFERS:
+        found = sniffer(p, head)
+        if found is not None:
+            return found
+    if name.endswith(".json") or head.lstrip().startswith("{"):
+        compact = head.replace(" ", "")
+        if f'"format":"{native.FORMAT_NAME}"' in compact:
+            return "json"
+        if f'"contactopt":"{graph.GRAPH_TAG}"' in compact or '"links":[' in compact:
+            return "node-link"
+        if name.endswith(".json"):
+            return "aux"
+    return None
+
+
+def _expand(path_or_paths: PathLike | Sequence[PathLike]) -> list[Path]:
+    items = [path_or_paths] if isinstance(path_or_paths, (str, os.PathLike)) else list(path_or_paths)
+    if not items:
+        raise FormatError("read: no file given")
+    out: list[Path] = []
+    for item in items:
+        p = Path(item)
+        if p.is_dir():
+            files = sorted(q for q in p.iterdir() if q.is_file() and not q.name.startswith("."))
+            if not files:
+                raise FormatError(f"{p}: the folder holds no files")
+            out.extend(files)
+        elif p.is_file():
+            out.append(p)
+        else:
+            raise FormatError(f"{p}: no such file or folder")
+    return out
+
+
+def _lookup(format: str) -> Format:
+    if format not in FORMATS:
+        raise OptionError(f"format: unknown format {format!r}; available: {sorted(FORMATS)}")
+    return FORMATS[format]
+
+
+def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None, **options: Any) -> ContactNetwork:
+    """Read a contact network from a file, a list of files, or a folder.
+
+    Parameters
+    ----------
+    path_or_paths : path, sequence of paths, or folder
+        The file(s) of one packing. A folder stands for all the files in it
+        (sidecars such as ``params.json`` included).
+    format : str, optional
+        One of :data:`FORMATS`; inferred from the files when omitted.
+    **options
+        Passed to the format's reader (see each format module).
+
+    Returns
+    -------
+    ContactNetwork
+
+    Raises
+    ------
+    FormatError
+        If the format cannot be inferred (the message lists what each file
+        looked like) or the files are malformed.
+    OptionError
+        For an unknown ``format``.
+    """
+    paths = _expand(path_or_paths)
+    if format is None:
+        kinds = {p: sniff(p) for p in paths}
+        found = sorted({k for k in kinds.values() if k not in (None, "aux")})
+        if len(found) != 1:
+            seen = ", ".join(f"{p.name}: {k or 'unknown'}" for p, k in kinds.items())
+            what = "no known format" if not found else f"several formats {found}"
+            raise FormatError(
+                f"read: cannot infer the format of {[str(p) for p in paths]} ({what}; {seen}); "
+                f"pass format= one of {sorted(FORMATS)}"
+            )
+        format = found[0]
+    fmt = _lookup(format)
+    if fmt.reader is None:
+        raise OptionError(f"format {format!r} can be written but not read; readable: "
+                          f"{sorted(k for k, f in FORMATS.items() if f.reader is not None)}")
+    return fmt.reader(paths, **options)
+
+
+def write(network: ContactNetwork, path: PathLike, format: str | None = None, **options: Any) -> Any:
+    """Write ``network`` to ``path``, atomically.
+
+    Parameters
+    ----------
+    network : ContactNetwork
+    path : path
+        Destination file (or folder, for formats made of several files).
+    format : str, optional
+        One of :data:`FORMATS`; inferred from the suffix of ``path`` when
+        omitted (the longest matching suffix wins, so ``x.graph.json`` is
+        node-link JSON and ``x.json`` contactopt JSON).
+    **options
+        Passed to the format's writer.
+
+    Returns
+    -------
+    Path or list of Path
+        What was written.
+    """
+    if format is None:
+        name = Path(path).name.lower()
+        matches = [(len(s), f.name) for f in FORMATS.values() if f.writer is not None for s in f.suffixes
+                   if name.endswith(s)]
+        if not matches:
+            suffixes = sorted({s for f in FORMATS.values() if f.writer is not None for s in f.suffixes})
+            raise FormatError(f"write: cannot infer the format of {str(path)!r} from its suffix; "
+                              f"known suffixes {suffixes}, or pass format= one of {sorted(FORMATS)}")
+        format = max(matches)[1]
+    fmt = _lookup(format)
+    if fmt.writer is None:
+        raise OptionError(f"format {format!r} can be read but not written; writable: "
+                          f"{sorted(k for k, f in FORMATS.items() if f.writer is not None)}")
+    return fmt.writer(network, path, **options)
