@@ -225,13 +225,13 @@ def equilibrium_matrix(network: ContactNetwork, friction: bool = False) -> sp.cs
     # cell strain: u_k += e_k . (E b), E = sym basis of (alpha, beta)
     cell = network.cell
     if cell is not None and cell.stress is not None:
-        b = network.branch_vectors
+        bv = network.branch_vectors
         first = int(np.flatnonzero(dofs.kind == KIND_STRAIN)[0])
         for c, (al, be) in enumerate(cell.strain_components()):
             if al == be:
-                coef = basis[:, :, al] * b[:, None, al]
+                coef = basis[:, :, al] * bv[:, None, al]
             else:
-                coef = 0.5 * (basis[:, :, al] * b[:, None, be] + basis[:, :, be] * b[:, None, al])
+                coef = 0.5 * (basis[:, :, al] * bv[:, None, be] + basis[:, :, be] * bv[:, None, al])
             rows.append(np.full(n_c * m, first + c))
             cols.append(col.ravel())
             vals.append(coef.ravel())

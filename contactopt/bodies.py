@@ -15,8 +15,9 @@ direction (cylinder), pointing from ``i`` to ``j`` as DESIGN.md section 2 asks.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Sequence, Union
+from typing import Literal, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray

@@ -9,7 +9,8 @@ keep near-contacts (gap > 0), which the network flags as carrying no force.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray

@@ -25,8 +25,9 @@ Conventions (DESIGN.md section 2, written once here)
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,7 +45,8 @@ ALIGN_TOL = 1e-5
 
 
 def _arr(value: ArrayLike, name: str, shape: tuple[int | None, ...], dtype: Any = float) -> NDArray[Any]:
-    arr = np.asarray(value, dtype=dtype)
+    # a copy: the network marks its arrays read-only and must not alias the caller's
+    arr = np.array(value, dtype=dtype)
     if arr.ndim != len(shape) or any(s is not None and s != t for s, t in zip(shape, arr.shape)):
         want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
         raise NetworkError(f"{name}: expected shape {want}, got {arr.shape}")
@@ -240,7 +242,11 @@ class ContactNetwork:
         vel = np.zeros((n_p, d)) if velocities is None else _arr(velocities, "velocities", (n_p, d))
         spin = np.zeros((n_p, n_rot)) if spins is None else _arr(
             np.reshape(spins, (n_p, n_rot)) if np.size(spins) == n_p * n_rot else spins, "spins", (n_p, n_rot))
-        uid = np.arange(n_p) if ids is None else _arr(ids, "ids", (n_p,), dtype=np.int64)
+        uid = np.arange(n_p) if ids is None else _arr(ids, "ids", (n_p,))
+        if ids is not None and np.any(uid != np.round(uid)):
+            a = int(np.flatnonzero(uid != np.round(uid))[0])
+            raise NetworkError(f"ids: particle {a} has id {uid[a]}; ids must be integers")
+        uid = uid.astype(np.int64)
         if np.unique(uid).size != n_p:
             vals, counts = np.unique(uid, return_counts=True)
             raise NetworkError(f"ids: particle id {int(vals[counts > 1][0])} is used more than once")
@@ -271,6 +277,7 @@ class ContactNetwork:
         self.cell = cell
         self.meta = dict(meta or {})
         self.repairs: list[str] = []
+        self._basis: NDArray[np.float64] | None = None
         self._set_contacts(pairs, normals, points, gaps, mu, forces, shifts, repair)
         for arr in self._arrays():
             arr.flags.writeable = False
@@ -295,7 +302,10 @@ class ContactNetwork:
     @property
     def basis(self) -> NDArray[np.float64]:
         """Local frames (n_c, d, d), row 0 the normal (see :mod:`contactopt.frames`)."""
-        return local_basis(self.normals)
+        if self._basis is None:
+            self._basis = local_basis(self.normals)
+            self._basis.flags.writeable = False
+        return self._basis
 
     @property
     def is_wall_contact(self) -> NDArray[np.bool_]:
@@ -543,7 +553,7 @@ class ContactNetwork:
             torques=self.torques, cell=self.cell, meta=copy.deepcopy(self.meta),
         )
 
-    def replace(self, **changes: Any) -> "ContactNetwork":
+    def replace(self, **changes: Any) -> ContactNetwork:
         """A new network with some fields changed (validated again).
 
         Changing ``positions`` or ``pairs`` recomputes the contact geometry
@@ -561,18 +571,18 @@ class ContactNetwork:
         kw.update(changes)
         return ContactNetwork(**kw)
 
-    def with_forces(self, r: ArrayLike | None) -> "ContactNetwork":
+    def with_forces(self, r: ArrayLike | None) -> ContactNetwork:
         """The same network carrying local reactions ``r`` (n_c, m)."""
         return self.replace(forces=r)
 
-    def with_gravity(self, g: ArrayLike) -> "ContactNetwork":
+    def with_gravity(self, g: ArrayLike) -> ContactNetwork:
         """Add the weight ``m g`` to the particle loads (``g`` a (d,) vector)."""
         gv = np.asarray(g, dtype=float)
         if gv.shape != (self.dim,):
             raise NetworkError(f"gravity: expected a ({self.dim},) vector, got shape {gv.shape}")
         return self.replace(loads=self.loads + self.masses[:, None] * gv)
 
-    def subset_contacts(self, keep: ArrayLike) -> "ContactNetwork":
+    def subset_contacts(self, keep: ArrayLike) -> ContactNetwork:
         """A network with only the contacts selected by ``keep`` (bool mask or indices)."""
         idx = np.arange(self.n_contacts)[np.asarray(keep)]
         kw = self._kwargs()

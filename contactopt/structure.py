@@ -29,8 +29,9 @@ from __future__ import annotations
 import contextlib
 import os
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -90,7 +91,7 @@ def numerical_rank(H: sp.spmatrix | NDArray[np.float64], method: str = "auto") -
     if min(shape) == 0:
         return 0, method, 0.0
     if method == "svd":
-        A = H.toarray() if sp.issparse(H) else np.asarray(H)
+        A = H.toarray() if sp.issparse(H) else np.asarray(H)  # type: ignore[union-attr]
         s = sla.svdvals(A)
         tol = max(shape) * np.finfo(float).eps * (s[0] if s.size else 0.0)
         return int(np.sum(s > tol)), "dense SVD", float(tol)
@@ -114,17 +115,23 @@ def numerical_rank(H: sp.spmatrix | NDArray[np.float64], method: str = "auto") -
 
 def self_stress_basis(H: sp.spmatrix | NDArray[np.float64]) -> NDArray[np.float64]:
     """Orthonormal basis (n_c*m, h) of the null space of H (dense SVD; small problems)."""
-    A = H.toarray() if sp.issparse(H) else np.asarray(H)
+    A = H.toarray() if sp.issparse(H) else np.asarray(H)  # type: ignore[union-attr]
     return sla.null_space(A)
 
 
-def force_carrying(network: ContactNetwork, r: NDArray[np.float64] | None = None) -> NDArray[np.bool_]:
-    """Mask of force-carrying contacts: ``r_n > FORCE_FLOOR * <N>`` (see module docstring)."""
+def force_carrying(
+    network: ContactNetwork, r: NDArray[np.float64] | None = None, floor: float = FORCE_FLOOR
+) -> NDArray[np.bool_]:
+    """Mask of force-carrying contacts: ``r_n > floor * <N>`` (see module docstring).
+
+    ``floor`` defaults to :data:`FORCE_FLOOR`; statistics that let the user
+    raise the numerical floor pass it here so that the definition stays one.
+    """
     rn = (network.normal_forces if r is None else np.asarray(r, dtype=float).reshape(network.n_contacts, -1)[:, 0])
     pos = rn[rn > 0]
     if pos.size == 0:
         return np.zeros(network.n_contacts, dtype=bool)
-    return rn > FORCE_FLOOR * float(pos.mean())
+    return rn > floor * float(pos.mean())
 
 
 def geometric_contacts(network: ContactNetwork) -> NDArray[np.bool_]:

@@ -85,7 +85,7 @@ class StaticProblem:
         friction: bool = False,
         stiffness: ArrayLike | None = None,
         f_ref: float | None = None,
-    ) -> "StaticProblem":
+    ) -> StaticProblem:
         """Build the scaled static problem of a network.
 
         Parameters
