@@ -62,8 +62,8 @@ class _BoundaryBase:
         object.__setattr__(self, "dofs", _kinds(self.dofs, dim, self.name))
         object.__setattr__(self, "load", _vector(self.load, f"{self.name}.load", dim))
         object.__setattr__(self, "velocity", _vector(self.velocity, f"{self.name}.velocity", dim))
-        if "loaded" in self.dofs and not (self.mass > 0):
-            raise NetworkError(f"{self.name}: a loaded DOF needs a positive mass, got {self.mass}")
+        if "loaded" in self.dofs and not (np.isfinite(self.mass) and self.mass > 0):
+            raise NetworkError(f"{self.name}: a loaded DOF needs a positive finite mass, got {self.mass}")
         for k, kind in enumerate(self.dofs):
             if kind != "loaded" and self.load[k] != 0.0:
                 raise NetworkError(

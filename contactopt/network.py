@@ -242,11 +242,14 @@ class ContactNetwork:
         vel = np.zeros((n_p, d)) if velocities is None else _arr(velocities, "velocities", (n_p, d))
         spin = np.zeros((n_p, n_rot)) if spins is None else _arr(
             np.reshape(spins, (n_p, n_rot)) if np.size(spins) == n_p * n_rot else spins, "spins", (n_p, n_rot))
-        uid = np.arange(n_p) if ids is None else _arr(ids, "ids", (n_p,))
-        if ids is not None and np.any(uid != np.round(uid)):
-            a = int(np.flatnonzero(uid != np.round(uid))[0])
-            raise NetworkError(f"ids: particle {a} has id {uid[a]}; ids must be integers")
-        uid = uid.astype(np.int64)
+        if ids is None or np.issubdtype(np.asarray(ids).dtype, np.integer):
+            uid = np.arange(n_p) if ids is None else _arr(ids, "ids", (n_p,), dtype=np.int64)
+        else:
+            fid = _arr(ids, "ids", (n_p,))
+            if np.any(fid != np.round(fid)):
+                a = int(np.flatnonzero(fid != np.round(fid))[0])
+                raise NetworkError(f"ids: particle {a} has id {fid[a]}; ids must be integers")
+            uid = fid.astype(np.int64)
         if np.unique(uid).size != n_p:
             vals, counts = np.unique(uid, return_counts=True)
             raise NetworkError(f"ids: particle id {int(vals[counts > 1][0])} is used more than once")
@@ -410,51 +413,49 @@ class ContactNetwork:
                 f"pairs: contact {a} joins two boundary bodies ({pr[a, 0]}, {pr[a, 1]}); "
                 "contacts must involve at least one particle"
             )
-        # order: particle pairs i < j, boundary first
+        # order: particle pairs i < j, boundary first. The swap is done (on the
+        # copies made above) before the duplicate check, so that (i, j) and
+        # (j, i) are seen as one pair; without repair it is reported after it.
+        pr_in = pr.copy()
         wrong = keep & (
             ((pr[:, 0] < n_p) & (pr[:, 1] < n_p) & (pr[:, 0] > pr[:, 1])) | ((pr[:, 1] >= n_p) & (pr[:, 0] < n_p))
         )
+        pr[wrong] = pr[wrong][:, ::-1]
+        if nrm is not None:
+            nrm[wrong] *= -1
+        if frc is not None and d == 3:
+            # n -> -n turns t -> -t (2D) and (t1, t2) -> (-t1, t2) (3D): the
+            # force on the new j is minus the old one, so only r_t2 changes sign
+            frc[wrong, 2] *= -1.0
+        if shf is not None:
+            shf[wrong] *= -1
+        # duplicates: same body pair and (periodic) same image of j
+        ident = pr if shf is None else np.hstack([pr, shf])
+        cand = np.flatnonzero(keep)
+        _, first, inv = np.unique(ident[cand], axis=0, return_index=True, return_inverse=True)
+        first_of = cand[first[np.ravel(inv)]]
+        dups = cand[first_of != cand]
+        if dups.size and not repair:
+            a = int(dups[0])
+            first_a = int(first_of[np.searchsorted(cand, a)])
+            raise NetworkError(
+                f"pairs: contact {a} ({pr_in[a, 0]}, {pr_in[a, 1]}) duplicates contact {first_a} "
+                f"({pr_in[first_a, 0]}, {pr_in[first_a, 1]}); each body pair may appear once (in either order)"
+            )
         if np.any(wrong):
             a = int(np.flatnonzero(wrong)[0])
             if not repair:
                 raise NetworkError(
-                    f"pairs: contact {a} is ({pr[a, 0]}, {pr[a, 1]}); particle pairs must have i < j and "
+                    f"pairs: contact {a} is ({pr_in[a, 0]}, {pr_in[a, 1]}); particle pairs must have i < j and "
                     "a boundary body must come first (pass repair=True to swap and flip the normal)"
                 )
             for a in np.flatnonzero(wrong):
-                self.repairs.append(f"swapped contact {a} to ({pr[a, 1]}, {pr[a, 0]}) and flipped its normal")
-            pr[wrong] = pr[wrong][:, ::-1]
-            if nrm is not None:
-                nrm[wrong] *= -1
-            if frc is not None:
-                # n -> -n turns t -> -t (2D) and (t1, t2) -> (-t1, t2) (3D): the
-                # force on the new j is minus the old one, so only r_t2 changes sign
-                if d == 3:
-                    frc[wrong, 2] *= -1.0
-            if shf is not None:
-                shf[wrong] *= -1
-        # duplicates (either order has been normalised above)
-        key = pr[:, 0] * (n_p + n_b) + pr[:, 1]
-        order = np.argsort(key, kind="stable")
-        dup_sorted = np.zeros(n_c, dtype=bool)
-        dup_sorted[1:] = key[order][1:] == key[order][:-1]
-        dups = order[dup_sorted]
-        if shf is not None and dups.size:
-            # distinct periodic images of the same pair are different contacts
-            first = order[np.searchsorted(key[order], key[dups])]
-            dups = dups[np.all(shf[dups] == shf[first], axis=1)]
-        dups = dups[keep[dups]]
-        if dups.size:
-            a = int(np.sort(dups)[0])
-            if not repair:
-                first_a = int(np.flatnonzero(key == key[a])[0])
-                raise NetworkError(
-                    f"pairs: contact {a} ({pr[a, 0]}, {pr[a, 1]}) duplicates contact {first_a}; "
-                    "each body pair may appear once (in either order)"
-                )
-            for a in np.sort(dups):
-                self.repairs.append(f"dropped contact {a}: duplicate of body pair ({pr[a, 0]}, {pr[a, 1]})")
-            keep[dups] = False
+                self.repairs.append(f"swapped contact {a} to ({pr[a, 0]}, {pr[a, 1]}) and flipped its normal")
+        for a in dups:
+            self.repairs.append(f"dropped contact {a}: duplicate of body pair ({pr[a, 0]}, {pr[a, 1]})")
+        keep[dups] = False
+        # contact indices in messages below refer to the input order
+        given = np.flatnonzero(keep)
 
         def sel(v: NDArray[Any] | None) -> NDArray[Any] | None:
             return None if v is None else v[keep]
@@ -471,11 +472,11 @@ class ContactNetwork:
                 a = int(off[0])
                 if not repair:
                     raise NetworkError(
-                        f"normals: contact {a} has |n| = {length[a]:.9g}; normals must be unit vectors "
+                        f"normals: contact {given[a]} has |n| = {length[a]:.9g}; normals must be unit vectors "
                         f"(tolerance {UNIT_TOL:g}; {off.size} contact(s) off)"
                     )
                 for a in off:
-                    self.repairs.append(f"renormalised the normal of contact {a} (|n| was {length[a]:.9g})")
+                    self.repairs.append(f"renormalised the normal of contact {given[a]} (|n| was {length[a]:.9g})")
             # renormalise only beyond round-off, so that stored unit normals
             # come back bit for bit from files
             fix = np.abs(length - 1.0) > 4 * np.finfo(float).eps
@@ -486,7 +487,7 @@ class ContactNetwork:
             if off.size:
                 a = int(off[0])
                 raise NetworkError(
-                    f"normals: contact {a} ({pr[a, 0]}, {pr[a, 1]}) has normal {nrm[a].tolist()} but the "
+                    f"normals: contact {given[a]} ({pr[a, 0]}, {pr[a, 1]}) has normal {nrm[a].tolist()} but the "
                     f"centres give {geo_n[a].tolist()} (|difference| = {mis[a]:.3g} > {ALIGN_TOL:g}); "
                     "normals point from i to j along the line of centres"
                 )
