@@ -173,18 +173,21 @@ class StaticResult:
         return self.problem.cone_violation(self.r_scaled)
 
     def complementarity_gap(self) -> float | None:
-        """NNLS optimality gap ``|r . g| / (||r|| ||g||)`` with ``g = H^T (H r + F)``.
+        """NNLS complementarity gap ``|r . g| / ||F||^2`` with ``g = H^T (H r + F)``.
 
-        It applies to the NNLS formulation (whose optimality is ``r in K``,
-        ``g in K*``, ``r . g = 0``); None for the others, whose solutions satisfy
-        ``H r + F = 0`` and are checked by :meth:`equilibrium_residual`.
+        The NNLS optimality conditions are ``r in K``, ``g in K*`` and ``r . g =
+        0`` (:meth:`cone_violation` checks the first; the gap the last; it is 0
+        both at a static solution and at the optimum of an infeasible problem).
+        Scaled units, so the gap is dimensionless. None for the other
+        formulations, whose solutions satisfy ``H r + F = 0`` and are judged by
+        :meth:`equilibrium_residual`.
         """
         if self.formulation != "nnls":
             return None
         r = self.r_scaled
         g = self.problem.H.T @ self.problem.residual(r)
-        den = float(np.linalg.norm(r) * np.linalg.norm(g))
-        return abs(float(r @ g)) / den if den > 0 else 0.0
+        f2 = float(self.problem.F @ self.problem.F)
+        return abs(float(r @ g)) / f2 if f2 > 0 else abs(float(r @ g))
 
     def network(self) -> ContactNetwork:
         """The problem's network carrying these forces."""
