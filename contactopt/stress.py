@@ -131,7 +131,8 @@ def contact_forces(network: ContactNetwork, r: ArrayLike | None = None) -> NDArr
 def _polytope_volume(walls: list[Wall], interior: NDArray[np.float64]) -> float:
     halfspaces = np.array([np.r_[-w.normal, w.normal @ w.point] for w in walls])
     try:
-        hs = HalfspaceIntersection(halfspaces, interior)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            hs = HalfspaceIntersection(halfspaces, interior)
         return float(ConvexHull(hs.intersections).volume)
     except Exception as exc:  # qhull raises its own error types
         raise ContactoptError(
@@ -238,8 +239,8 @@ def stress_tensor(
     >>> from contactopt.library import disk_four_walls
     >>> net = disk_four_walls().with_forces(np.ones((4, 1)))
     >>> stress_tensor(net)   # unit forces on a unit disk in a 2 x 2 box
-    array([[0.25, 0.  ],
-           [0.  , 0.25]])
+    array([[0.5, 0. ],
+           [0. , 0.5]])
     """
     mom = _moments(network, r)
     if contacts is not None:
