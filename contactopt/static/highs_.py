@@ -40,7 +40,8 @@ infeasibility contactopt computes the exact certificate itself
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp

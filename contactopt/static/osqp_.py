@@ -28,13 +28,20 @@ minimised is recorded in ``info["objective_used"]``. For an exact vertex use
 
 Tolerance
 ---------
-``eps_abs = eps_rel = tol / 10`` (option ``eps`` overrides): OSQP bounds the
-largest component of ``A x - z`` by ``eps_abs + eps_rel * max(||A x||_inf,
-||z||_inf)``, and a body has at most ``d`` (frictionless) or ``d + 1`` (2D
-frictional) residual rows in scaled force units, so its Euclidean residual is
-below ``tol`` for ``<N> ~ 1``; polishing (on) then usually recovers the active
-set exactly. The infeasibility threshold ``eps_prim_inf`` is the same ``eps``, so
-that a returned certificate violates the dual cone by no more than that. Default ``max_iter`` 50 000 (OSQP's own is 4 000).
+``eps_abs = eps_rel = eps_prim_inf = tol / 100`` (option ``eps`` overrides).
+OSQP bounds the largest component of ``A x - z`` by ``eps_abs + eps_rel *
+max(||A x||_inf, ||z||_inf)`` and the dual residual likewise; a body has at
+most ``d`` (frictionless) or ``d + 1`` (2D frictional) residual rows in scaled
+force units. A factor 10 would do for the constrained formulations, but the
+lifted NNLS reaches ``H r + F = 0`` only through its dual residual, and on a
+20 x 20 Fig. 8 lattice (1069 contacts) the per-body residual came out at about
+50 ``eps`` (``eps = 1e-7``: 5e-6 <N>, 2775 iterations; ``1e-8``: 5e-7 <N>,
+6425 iterations), and the cone violation of the minimum-norm QP at ``eps =
+1e-7`` exceeded 1e-6 <N>; hence ``tol / 100``. Polishing is on (it recovers the
+active set exactly when the reduced KKT system is regular; on hyperstatic NNLS
+it usually is not, and the ADMM iterate stands). ``eps_prim_inf`` is the same
+``eps``, so a returned certificate violates the dual cone by no more than
+that. Default ``max_iter`` 50 000 (OSQP's own is 4 000).
 
 Recover
 -------
@@ -56,7 +63,8 @@ doi:10.1007/s12532-020-00179-2.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -69,7 +77,7 @@ from .result import RawSolution, Status
 __all__ = ["OPTIONS", "unsupported", "solve"]
 
 OPTIONS = {
-    "eps": "OSQP eps_abs = eps_rel (default tol / 10)",
+    "eps": "OSQP eps_abs = eps_rel = eps_prim_inf (default tol / 100)",
     "polishing": "OSQP solution polishing (default True)",
     "verbose": "print OSQP's iteration log",
     "rho": "initial ADMM step rho (default OSQP's 0.1)",
@@ -154,7 +162,7 @@ def solve(
     import osqp
 
     P, q, A, lo, hi, used = _assemble(problem, formulation, options)
-    eps = float(options.get("eps", tol / 10.0))
+    eps = float(options.get("eps", tol / 100.0))
     settings: dict[str, Any] = {
         "eps_abs": eps, "eps_rel": eps, "eps_prim_inf": eps, "polishing": bool(options.get("polishing", True)),
         "verbose": bool(options.get("verbose", False)),
