@@ -29,10 +29,11 @@ from typing import Any
 
 from ..errors import FormatError, OptionError
 from ..network import ContactNetwork
-from . import graph, native
+from . import graph, lammps, liggghts, native
 from ._files import PathLike
+from .quality import Imbalance, static_imbalance
 
-__all__ = ["read", "write", "FORMATS", "Format", "sniff"]
+__all__ = ["read", "write", "FORMATS", "Format", "sniff", "static_imbalance", "Imbalance"]
 
 
 @dataclass(frozen=True)
@@ -79,9 +80,13 @@ FORMATS: dict[str, Format] = {
                         graph.write_node_link, (".graph.json",)),
     "graphml": Format("graphml", "networkx GraphML", _single(graph.read_graphml, "graphml"), graph.write_graphml,
                       (".graphml",)),
+    "lammps": Format("lammps", "LAMMPS dump custom atoms + dump local of pair/local contacts", lammps.read_lammps,
+                     lammps.write_lammps),
+    "liggghts": Format("liggghts", "LIGGGHTS dump custom atoms + dump local of pair/gran/local",
+                       liggghts.read_liggghts, None),
 }
 
-SNIFFERS: list[Callable[[Path, str], str | None]] = []
+SNIFFERS: list[Callable[[Path, str], str | None]] = [lammps.sniff]
 """Format modules add ``sniffer(path, head) -> format name | "aux" | None``;
 ``head`` is the file's first 4 kB decoded as text (empty for binary files)."""
 
@@ -174,7 +179,9 @@ def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None
     paths = _expand(path_or_paths)
     if format is None:
         kinds = {p: sniff(p) for p in paths}
-        found = sorted({k for k in kinds.values() if k not in (None, "aux")})
+        found = sorted({k for k in kinds.values() if k not in (None, "aux", "dump-atoms")})
+        if not found and "dump-atoms" in kinds.values():
+            found = ["lammps"]
         if len(found) != 1:
             seen = ", ".join(f"{p.name}: {k or 'unknown'}" for p, k in kinds.items())
             what = "no known format" if not found else f"several formats {found}"
