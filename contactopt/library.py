@@ -350,7 +350,8 @@ def sphere_pyramid(mu: float = 0.5, mu_floor: float | None = None) -> ContactNet
     """Four unit spheres: three touching on a floor, one on top, under weight.
 
     ``mu_floor=0`` gives the frictionless-floor case, which has no equilibrium:
-    the top sphere wedges the bottom ones apart and nothing holds them.
+    the top sphere wedges the bottom ones apart and nothing holds them. Too
+    little friction has none either (see Notes for the thresholds).
 
     Notes
     -----
@@ -365,7 +366,17 @@ def sphere_pyramid(mu: float = 0.5, mu_floor: float | None = None) -> ContactNet
     unknowns; each bottom sphere is pinned at its floor point, leaving
     rotations about it, which the sticking contacts with the two other bottom
     spheres and with the top sphere block (the vertical spins alternate round
-    an odd cycle, so they vanish): k = 0, rank 24, h = 3; feasible.
+    an odd cycle, so they vanish): k = 0, rank 24, h = 3.
+
+    Feasible iff ``mu >= tan(theta/2)`` (0.318) and ``mu_floor >= tan(theta/2)/4``
+    (0.0795), theta = arcsin(1/sqrt(3)) the angle of a top--bottom line of centres
+    from the vertical. With the bottom--bottom contacts idle, a bottom sphere
+    carries its weight (through its centre and floor point P) and the floor and
+    top forces; the three must meet, so the top force acts along the chord from
+    the top contact Q to P, which makes the angle theta/2 with the normal at Q:
+    tangential/normal = tan(theta/2). Its horizontal part tan(theta/2) W/3 (each
+    top contact carries W/3 vertically) is balanced by floor friction under the
+    normal force 4 W/3. Both thresholds are what a cone program finds.
     """
     muf = mu if mu_floor is None else mu_floor
     a = 2.0 / np.sqrt(3.0)  # circumradius of the bottom triangle of side 2
@@ -376,7 +387,8 @@ def sphere_pyramid(mu: float = 0.5, mu_floor: float | None = None) -> ContactNet
     floor = [Wall([0, 0, 0], [0, 0, 1], name="floor")]
     pairs = [[0, 1], [0, 2], [1, 2], [0, 3], [1, 3], [2, 3], [4, 0], [4, 1], [4, 2]]
     mus = [mu] * 6 + [muf] * 3
-    feasible = muf > 0
+    half = 0.5 * np.arcsin(a / 2.0)
+    feasible = mu >= np.tan(half) and muf >= np.tan(half) / 4.0
     return ContactNetwork(pos, np.ones(4), pairs, masses=np.ones(4), boundaries=floor, mu=mus,
                           loads=np.tile([0.0, 0.0, -1.0], (4, 1)),
                           meta=_meta("sphere_pyramid", feasible=bool(feasible), feasible_frictionless=False,
