@@ -7,20 +7,38 @@ that format's reader. :func:`write` infers the format from the destination's
 suffix. When the format cannot be inferred, the error lists what was found
 and the formats available.
 
-========================  =======  =======  ======================================
-format                    read     write    files
-========================  =======  =======  ======================================
-``npz``                   yes      yes      ``*.npz`` (:mod:`.native`)
-``json``                  yes      yes      ``*.json`` with a contactopt format tag
-``node-link``             yes      yes      ``*.graph.json`` (:mod:`.graph`)
-``graphml``               yes      yes      ``*.graphml``
-========================  =======  =======  ======================================
+=================  =====  =====  ==========================================================
+format             read   write  files (module)
+=================  =====  =====  ==========================================================
+``npz``            yes    yes    ``*.npz`` (:mod:`.native`)
+``json``           yes    yes    ``*.json`` with a contactopt format tag (:mod:`.native`)
+``node-link``      yes    yes    ``*.graph.json``, networkx node-link (:mod:`.graph`)
+``graphml``        yes    yes    ``*.graphml`` (:mod:`.graph`)
+``csv``            yes    yes    folder: particles.csv, contacts.csv, system.json (:mod:`.csv_`)
+``lammps``         yes    yes    atom dump + local dump of pair/local (:mod:`.lammps`); folder
+``liggghts``       yes    no     atom dump + local dump of pair/gran/local (:mod:`.liggghts`)
+``lmgc90``         yes    no     particles.csv, contacts.csv, summary.json (:mod:`.lmgc90`)
+``yade``           yes    no     particles_raw.csv, contacts_raw.csv, cell.json (:mod:`.yade`)
+``vtk``            no     yes    ``*.vtk`` legacy poly-data for ParaView (:mod:`.vtk`)
+``vtp``            no     yes    ``*.vtp`` XML poly-data for ParaView (:mod:`.vtk`)
+``lammps-data``    no     yes    ``*.data`` LAMMPS read_data file of the particles
+                                 (:mod:`.lammps_data`)
+=================  =====  =====  ==========================================================
+
+Readers of DEM exports (lammps, liggghts, lmgc90, yade) convert each code's
+sign and frame conventions to contactopt's (DESIGN.md section 2; each module
+docstring says how), keep the file's normal and tangential forces in
+``network.forces``, and set the default load that makes the packing a static
+problem: a periodic cell gets the mean stress of the file's forces, a loaded
+wall the file's total reaction on it. ``meta["static_imbalance"]`` reports how
+far the file's forces are from equilibrium (:func:`static_imbalance`).
 
 Formats register themselves in :data:`FORMATS`.
 """
 
 from __future__ import annotations
 
+import inspect
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -29,7 +47,7 @@ from typing import Any
 
 from ..errors import FormatError, OptionError
 from ..network import ContactNetwork
-from . import graph, lammps, liggghts, native
+from . import csv_, graph, lammps, lammps_data, liggghts, lmgc90, native, vtk, yade
 from ._files import PathLike
 from .quality import Imbalance, static_imbalance
 
@@ -69,6 +87,7 @@ def _single(fn: Callable[..., ContactNetwork], name: str) -> Callable[..., Conta
             raise FormatError(f"{name}: expected exactly one {name} file, got {[str(p) for p in paths]}")
         return fn(main[0], **options)
 
+    reader.__wrapped__ = fn  # type: ignore[attr-defined]
     return reader
 
 
@@ -84,9 +103,18 @@ FORMATS: dict[str, Format] = {
                      lammps.write_lammps),
     "liggghts": Format("liggghts", "LIGGGHTS dump custom atoms + dump local of pair/gran/local",
                        liggghts.read_liggghts, None),
+    "lmgc90": Format("lmgc90", "LMGC90-style CSV tables of bodies and contacts (2D disks, walls)",
+                     lmgc90.read_lmgc90, None),
+    "yade": Format("yade", "YADE tables of O.bodies and O.interactions (+ cell.json)", yade.read_yade, None),
+    "csv": Format("csv", "contactopt CSV tables (particles.csv, contacts.csv, system.json)", csv_.read_csv,
+                  csv_.write_csv),
+    "vtk": Format("vtk", "legacy ASCII VTK poly-data for ParaView", None, vtk.write_vtk, (".vtk",)),
+    "vtp": Format("vtp", "VTK XML poly-data for ParaView", None, vtk.write_vtp, (".vtp",)),
+    "lammps-data": Format("lammps-data", "LAMMPS read_data file of the particles (atom_style sphere)", None,
+                          lammps_data.write_lammps_data, (".data",)),
 }
 
-SNIFFERS: list[Callable[[Path, str], str | None]] = [lammps.sniff]
+SNIFFERS: list[Callable[[Path, str], str | None]] = [csv_.sniff, lammps.sniff, lmgc90.sniff, yade.sniff]
 """Format modules add ``sniffer(path, head) -> format name | "aux" | None``;
 ``head`` is the file's first 4 kB decoded as text (empty for binary files)."""
 
@@ -151,6 +179,14 @@ def _lookup(format: str) -> Format:
     return FORMATS[format]
 
 
+def _check_options(fn: Callable[..., Any], options: dict[str, Any], what: str) -> None:
+    params = list(inspect.signature(fn).parameters.values())[1:]
+    valid = [p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise OptionError(f"{what}: unknown option(s) {unknown}; valid options: {valid or 'none'}")
+
+
 def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None, **options: Any) -> ContactNetwork:
     """Read a contact network from a file, a list of files, or a folder.
 
@@ -194,6 +230,7 @@ def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None
     if fmt.reader is None:
         raise OptionError(f"format {format!r} can be written but not read; readable: "
                           f"{sorted(k for k, f in FORMATS.items() if f.reader is not None)}")
+    _check_options(fmt.reader, options, f"read (format {format!r})")
     return fmt.reader(paths, **options)
 
 
@@ -230,4 +267,8 @@ def write(network: ContactNetwork, path: PathLike, format: str | None = None, **
     if fmt.writer is None:
         raise OptionError(f"format {format!r} can be read but not written; writable: "
                           f"{sorted(k for k, f in FORMATS.items() if f.writer is not None)}")
+    params = list(inspect.signature(fmt.writer).parameters)[2:]
+    unknown = sorted(set(options) - set(params))
+    if unknown:
+        raise OptionError(f"write (format {format!r}): unknown option(s) {unknown}; valid options: {params or 'none'}")
     return fmt.writer(network, path, **options)

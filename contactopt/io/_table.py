@@ -47,7 +47,7 @@ class Table:
         out = vals.astype(np.int64)
         bad = np.flatnonzero(out != vals)
         if bad.size:
-            raise FormatError(f"{self.path}: line {int(self.lines[bad[0]])}, column {name!r}: {vals[bad[0]]!r} is "
+            raise FormatError(f"{self.path}: line {int(self.lines[bad[0]])}, column {name!r}: {float(vals[bad[0]])!r} is "
                               "not an integer")
         return out
 

@@ -175,14 +175,14 @@ def read_atoms(snap: DumpSnapshot, dim: int | None, density: float | None,
             if np.ptp(values) > 0 or (name == "vz" and np.any(values)):
                 r = int(np.argmax(np.abs(values - values[0])))
                 raise FormatError(
-                    f"{path}: line {snap.line_of(r)}, column {name!r}: value {values[r]!r} differs from the first "
-                    f"row's {values[0]!r}; a 2D dump has the same z and zero vz for every atom (a 3D file read as 2D?)"
+                    f"{path}: line {snap.line_of(r)}, column {name!r}: value {float(values[r])!r} differs from the first "
+                    f"row's {float(values[0])!r}; a 2D dump has the same z and zero vz for every atom (a 3D file read as 2D?)"
                 )
     ids_f = snap.column("id")
     ids = ids_f.astype(np.int64)
     if np.any(ids != ids_f):
         r = int(np.flatnonzero(ids != ids_f)[0])
-        raise FormatError(f"{path}: line {snap.line_of(r)}, column 'id': {ids_f[r]!r} is not an integer id")
+        raise FormatError(f"{path}: line {snap.line_of(r)}, column 'id': {float(ids_f[r])!r} is not an integer id")
     vals, counts = np.unique(ids, return_counts=True)
     if np.any(counts > 1):
         dup = int(vals[counts > 1][0])
@@ -200,7 +200,7 @@ def read_atoms(snap: DumpSnapshot, dim: int | None, density: float | None,
     for name, arr in (("radius" if "radius" in cols else "diameter", R), ("mass", m)):
         bad = np.flatnonzero(arr <= 0)
         if bad.size:
-            raise FormatError(f"{path}: line {snap.line_of(int(bad[0]))}, column {name!r}: {arr[bad[0]]!r}; "
+            raise FormatError(f"{path}: line {snap.line_of(int(bad[0]))}, column {name!r}: {float(arr[bad[0]])!r}; "
                               "expected a positive value")
     v = np.column_stack([snap.column(c) if c in cols else np.zeros(x.shape[0]) for c in ("vx", "vy", "vz")])
     w = np.column_stack([snap.column(c) if c in cols else np.zeros(x.shape[0])
@@ -293,8 +293,8 @@ def read_lammps(
         if np.any(off):
             k = int(np.flatnonzero(off)[0])
             raise FormatError(
-                f"{local.path}: line {int(lines[k])}, column {local.columns[qmap['dist']]!r}: distance {dist[k]!r} "
-                f"but the atom positions give {geo[k]!r}; the contact dump does not match the atom dump "
+                f"{local.path}: line {int(lines[k])}, column {local.columns[qmap['dist']]!r}: distance {float(dist[k])!r} "
+                f"but the atom positions give {float(geo[k])!r}; the contact dump does not match the atom dump "
                 f"{atoms.path} (or computes= describes the columns wrongly)"
             )
         gaps = dist - radii[i] - radii[j]
@@ -309,7 +309,7 @@ def read_lammps(
         if d == 2 and np.any(p[:, 2] != 0):
             k = int(np.flatnonzero(p[:, 2])[0])
             raise FormatError(f"{local.path}: line {int(lines[k])}, column {local.columns[qmap['p3']]!r}: "
-                              f"{p[k, 2]!r}; a 2D dump has zero z components (a 3D file read as 2D?)")
+                              f"{float(p[k, 2])!r}; a 2D dump has zero z components (a 3D file read as 2D?)")
         tang = -p[:, :d]  # tangential force on atom 2
     mu_val, mu_src = (mu, "argument") if mu is not None else (
         (float(params["mu"]), "params.json") if "mu" in params else (0.0, "default (no mu given)"))
@@ -354,7 +354,7 @@ def write_dump_header(fh: IO[Any], timestep: int, what: str, n: int, lo: NDArray
                       hi: NDArray[np.float64], flags: list[str], columns: str) -> None:
     fh.write(f"ITEM: TIMESTEP\n{timestep}\nITEM: NUMBER OF {what}\n{n}\nITEM: BOX BOUNDS {' '.join(flags)}\n")
     for a in range(3):
-        fh.write(f"{lo[a]!r} {hi[a]!r}\n")
+        fh.write(f"{float(lo[a])!r} {float(hi[a])!r}\n")
     fh.write(f"ITEM: {'ATOMS' if what == 'ATOMS' else 'ENTRIES'} {columns}\n")
 
 

@@ -1,0 +1,88 @@
+"""``contactopt convert IN... OUT``: read a network in one format, write it in another.
+
+``IN`` is one or more files, or a folder (a DEM export), read by
+:func:`contactopt.io.read`; ``OUT`` is written by :func:`contactopt.io.write`,
+the format inferred from its suffix unless ``--to`` is given (folders for the
+multi-file formats ``csv`` and ``lammps``). ``--from`` forces the input format;
+``--option KEY=VALUE`` passes reader options (values parsed as JSON when they
+parse, e.g. ``--option timestep=1000 --option loaded='["top"]'``).
+
+Prints one line per written file and, for a network carrying forces, the
+static imbalance of those forces (largest per-body residual over <N>);
+``--json`` prints one object with the keys ``input`` (list of str),
+``output`` (list of str), ``format_in``, ``format_out``, ``network``
+(``n_particles``, ``n_boundaries``, ``n_contacts``, ``dim``, ``periodic``) and
+``static_imbalance`` (:meth:`contactopt.io.Imbalance.as_dict`, or null).
+Exit status 0 on success, 2 on a bad file or option (the message on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+HELP = "convert a network file (or a DEM export folder) to another format"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("inputs", nargs="+", metavar="IN", help="input file(s) or folder, then the output path")
+    p.add_argument("--from", dest="format_in", default=None, help="input format (default: inferred)")
+    p.add_argument("--to", dest="format_out", default=None, help="output format (default: from OUT's suffix)")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="reader option (repeatable)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
+
+
+def _options(items: list[str]) -> dict[str, Any]:
+    from ..errors import OptionError
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise OptionError(f"--option: expected KEY=VALUE, got {item!r}")
+        try:
+            out[key] = json.loads(value)
+        except ValueError:
+            out[key] = value
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import io as cio
+    from ..errors import ContactoptError
+
+    if len(args.inputs) < 2:
+        print("convert: give at least one input and the output path (contactopt convert IN OUT)", file=sys.stderr)
+        return 2
+    *inputs, output = args.inputs
+    try:
+        opts = _options(args.option)
+        if isinstance(opts.get("ignore_columns"), list):
+            opts["ignore_columns"] = tuple(opts["ignore_columns"])
+        net = cio.read(inputs if len(inputs) > 1 else inputs[0], format=args.format_in, **opts)
+        written = cio.write(net, output, format=args.format_out)
+    except ContactoptError as exc:
+        print(f"convert: {exc}", file=sys.stderr)
+        return 2
+    files = [str(p) for p in (written if isinstance(written, list) else [written])]
+    imb = None if net.forces is None else cio.static_imbalance(net).as_dict()
+    if args.json:
+        print(json.dumps({
+            "input": inputs, "output": files, "format_in": args.format_in or net.meta.get("format"),
+            "format_out": args.format_out or Path(output).suffix.lstrip(".") or None,
+            "network": {"n_particles": net.n_particles, "n_boundaries": net.n_boundaries,
+                        "n_contacts": net.n_contacts, "dim": net.dim,
+                        "periodic": None if net.cell is None else net.cell.periodic.tolist()},
+            "static_imbalance": imb,
+        }))
+        return 0
+    print(f"read {net!r}")
+    for f in files:
+        print(f"wrote {f}")
+    if imb is not None:
+        print(f"file forces: static imbalance max {imb['max']:.3g} <N>, median {imb['median']:.3g} <N> "
+              f"(<N> = {imb['mean_normal_force']:.6g} N)")
+    return 0
