@@ -49,9 +49,9 @@ from ..errors import FormatError, OptionError
 from ..network import ContactNetwork
 from . import csv_, graph, lammps, lammps_data, liggghts, lmgc90, native, vtk, yade
 from ._files import PathLike
-from .quality import Imbalance, static_imbalance
+from .quality import Imbalance, nearest_admissible, static_imbalance
 
-__all__ = ["read", "write", "FORMATS", "Format", "sniff", "static_imbalance", "Imbalance"]
+__all__ = ["read", "write", "FORMATS", "Format", "sniff", "static_imbalance", "Imbalance", "nearest_admissible"]
 
 
 @dataclass(frozen=True)

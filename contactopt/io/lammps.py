@@ -392,7 +392,7 @@ def write_lammps(network: ContactNetwork, path: PathLike, timestep: int = 0) -> 
     r = network.forces
     f_on_j = np.einsum("akl,ak->al", network.basis[:, 1:], r[:, 1:])
     p1 = _xyz(-f_on_j)  # tangential force on atom 1 (= i)
-    dist = np.linalg.norm(network.branch_vectors, axis=1)
+    dist = network.radii[network.pairs[:, 0]] + network.radii[network.pairs[:, 1]] + network.gaps  # keeps the gaps
 
     def contacts(fh: IO[Any]) -> None:
         write_dump_header(fh, timestep, "ENTRIES", network.n_contacts, lo, hi, flags,

@@ -22,7 +22,7 @@ from ..assembly import body_residuals, dof_map
 from ..errors import NetworkError
 from ..network import ContactNetwork
 
-__all__ = ["Imbalance", "static_imbalance"]
+__all__ = ["Imbalance", "static_imbalance", "nearest_admissible"]
 
 
 @dataclass(frozen=True)
@@ -111,3 +111,52 @@ def static_imbalance(network: ContactNetwork, r: ArrayLike | None = None, fricti
     order = np.argsort(per_body)[::-1][:5]
     worst = [(network.body_name(int(b)), float(per_body[b])) for b in order if per_body[b] > 0]
     return Imbalance(per_body=per_body, cell=cell, mean_normal_force=mean_n, friction=fr, worst=worst)
+
+
+def nearest_admissible(network: ContactNetwork, friction: bool = True, method: str | None = None,
+                       tol: float = 1e-6) -> dict[str, Any]:
+    """Distance from the network's forces to the nearest admissible forces.
+
+    Solves ``min 1/2 ||r - r_file||^2`` subject to ``H r + F = 0`` and ``r`` in
+    the cones (:func:`contactopt.solve_static`, formulation ``"nearest"``).
+
+    Parameters
+    ----------
+    network : ContactNetwork
+        Must carry forces (``r_file``).
+    friction : bool
+        Coulomb cones with the network's ``mu`` and torques (True), or normal
+        forces only (False).
+    method : str, optional
+        Backend of :func:`contactopt.solve_static` (its default when None).
+    tol : float
+        Target equilibrium residual of the solve.
+
+    Returns
+    -------
+    dict
+        ``status`` (of the solve; ``"infeasible"`` when no admissible forces
+        exist, the distance keys are then None), ``distance`` =
+        ``||r* - r_file|| / ||r_file||``, ``max_normal_change`` =
+        ``max_a |r*_n - r_file,n| / <N>``, ``equilibrium_residual`` of ``r*``,
+        and ``r`` (the nearest admissible forces, (n_c, m), or None).
+    """
+    from ..static import solve_static
+
+    if network.forces is None:
+        raise NetworkError("nearest_admissible: the network carries no forces")
+    res = solve_static(network, formulation="nearest", method=method, friction=friction, tol=tol)
+    status = str(getattr(res.status, "value", res.status))
+    ref = network.forces[:, : res.r.shape[1]]
+    positive = ref[:, 0] > 0
+    mean_n = float(ref[positive, 0].mean()) if np.any(positive) else 1.0
+    if status != "solved":
+        return {"status": status, "distance": None, "max_normal_change": None,
+                "equilibrium_residual": float(res.equilibrium_residual()), "r": None}
+    return {
+        "status": status,
+        "distance": float(np.linalg.norm(res.r - ref) / np.linalg.norm(ref)),
+        "max_normal_change": float(np.abs(res.r[:, 0] - ref[:, 0]).max() / mean_n),
+        "equilibrium_residual": float(res.equilibrium_residual()),
+        "r": res.r,
+    }
