@@ -5,7 +5,11 @@ Definitions (used everywhere in contactopt)
 * ``rank(H)``: numerical rank. Small problems (``n_dof * n_c*m <=
   DENSE_LIMIT``): dense SVD, rank = #{s_k > tol}, ``tol = max(shape) * eps *
   s_max``. Larger: SuiteSparseQR's rank-revealing sparse QR (the ``sparseqr``
-  binding) with its default tolerance ``20 (m + n) eps max_j ||H_:j||``.
+  binding) of ``A = H^T``, with its default tolerance ``20 (m + n) eps
+  max_j ||A_:j||``. SuiteSparseQR detects rank by Heath's dead-column test,
+  which is not guaranteed; on the wide H it missed a rank deficiency in about
+  a fifth of the frictional test networks, on ``H^T`` (one column per DOF) it
+  agreed with the SVD on every one.
 * Degree of force indeterminacy ``h = n_c*m - rank(H)`` (dimension of the
   self-stress space, an upper bound on the dimension of the admissible force
   set); mechanisms ``k = n_dof - rank(H)``.
@@ -103,10 +107,10 @@ def numerical_rank(H: sp.spmatrix | NDArray[np.float64], method: str = "auto") -
                 "the rank of a large H needs SuiteSparseQR: apt-get install libsuitesparse-dev && "
                 "pip install 'contactopt[sparse]' (or pass method='svd' for a dense SVD)"
             ) from exc
-        A = sp.coo_matrix(H)
+        A = sp.coo_matrix(H).T  # see the module docstring: factor H^T
         colnorm = np.sqrt(np.asarray(A.multiply(A).sum(axis=0)).ravel())
         tol = 20.0 * (shape[0] + shape[1]) * np.finfo(float).eps * float(colnorm.max())
-        B = np.zeros((shape[0], 1))
+        B = np.zeros((shape[1], 1))
         with _quiet_fd():
             _, _, _, rank = sparseqr.rz(A, B, tolerance=tol)
         return int(rank), "SuiteSparseQR", tol

@@ -1,0 +1,235 @@
+"""Counting: rank of H (dense SVD and SuiteSparseQR), h, k on textbook cases, rattlers, coordination."""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from contactopt import ContactNetwork, Wall, equilibrium_matrix
+from contactopt.library import (
+    TEXTBOOK_CASES,
+    disk_four_walls,
+    disk_in_corner,
+    disk_on_slope,
+    fig8_network,
+    one_sided_support,
+    random_network,
+    square_packing,
+)
+from contactopt.structure import (
+    coordination,
+    force_carrying,
+    geometric_contacts,
+    numerical_rank,
+    rattlers,
+    self_stress_basis,
+    structure,
+)
+
+HAVE_SPQR = importlib.util.find_spec("sparseqr") is not None
+needs_spqr = pytest.mark.skipif(
+    not HAVE_SPQR, reason="sparseqr (SuiteSparseQR binding, extra 'contactopt[sparse]') is not installed")
+
+# ------------------------------------------------------------ hand counts
+
+
+@pytest.mark.parametrize("name", sorted(TEXTBOOK_CASES))
+@pytest.mark.parametrize("friction", [False, True])
+def test_textbook_cases_report_the_hand_counts(name, friction):
+    net = TEXTBOOK_CASES[name]()
+    exp = net.meta["expected"]
+    h, k = (exp["h1"], exp["k1"]) if friction else (exp["h0"], exp["k0"])
+    s = structure(net, friction)
+    m = net.dim if friction else 1
+    n_rot = (1 if net.dim == 2 else 3) if friction else 0
+    n_loaded = sum(b.loaded_dofs.size for b in net.boundaries)
+    assert s.n_dof == net.n_particles * (net.dim + n_rot) + n_loaded
+    assert s.m == m and s.n_unknowns == net.n_contacts * m
+    assert (s.h, s.k) == (h, k)
+    assert s.rank == s.n_unknowns - h == s.n_dof - k
+    assert s.rank_method == "dense SVD"
+
+
+@pytest.mark.parametrize("make", [disk_on_slope, one_sided_support])
+def test_single_contact_cases(make):
+    net = make()
+    exp = net.meta["expected"]
+    for friction, (h, k) in ((False, (exp["h0"], exp["k0"])), (True, (exp["h1"], exp["k1"]))):
+        s = structure(net, friction)
+        assert (s.h, s.k) == (h, k)
+
+
+def test_hand_counts_rederived():
+    # Disk in a 90-degree corner, frictional. Unknowns: 2 contacts x (N, T) = 4. DOFs: x, y, theta = 3.
+    # With l = -R n the contact columns are (n, 0) for N and (t, -R) for T (the torque of T t at -R n is
+    # (-R n) x t = -R). Walls n1 = (1, 1)/sqrt2, n2 = (-1, 1)/sqrt2 give t1 = (-1, 1)/sqrt2 = n2 and
+    # t2 = (-1, -1)/sqrt2 = -n1, so the columns n1, (n2, -R), n2, (-n1, -R) span R^3: rank 3, k = 0,
+    # h = 4 - 3 = 1. The self-stress z solves: torque -z_T1 - z_T2 = 0; x: z_N1 - z_N2 = 0 (the t's
+    # contribute -z_T1 - z_T2 = 0); y: z_N1 + z_N2 + z_T1 - z_T2 = 0, so (N1, T1, N2, T2) = (1, -1, 1, 1).
+    net = disk_in_corner(mu=0.5)
+    H = equilibrium_matrix(net, friction=True).toarray()
+    s2 = 1 / np.sqrt(2)
+    np.testing.assert_allclose(H, [[s2, -s2, -s2, -s2], [s2, s2, s2, -s2], [0, -1, 0, -1]], atol=1e-15)
+    z = self_stress_basis(H)
+    assert z.shape == (4, 1)
+    np.testing.assert_allclose(H @ z, 0.0, atol=1e-14)
+    # equal normal forces on both walls, tangential forces turning the disk in opposite senses
+    z = z[:, 0] / z[0, 0]
+    np.testing.assert_allclose(z, [1.0, -1.0, 1.0, 1.0], atol=1e-12)
+    # Disk touching four fixed walls, frictionless: 4 columns (+-e_x, +-e_y) in R^2, rank 2, h = 4 - 2 = 2:
+    # the self-stresses are equal pushes from opposite walls, both >= 0, hence the unbounded force set.
+    net = disk_four_walls()
+    z = self_stress_basis(equilibrium_matrix(net))
+    assert z.shape == (4, 2)
+    # 2 x 2 square packing between walls, frictionless: x and y decouple into 4 lines of 2 disks and
+    # 3 contacts; each line's 2 x 3 block has rank 2, so rank 8 = n_dof (k = 0) and h = 12 - 8 = 4.
+    s = structure(square_packing(2))
+    assert (s.n_dof, s.n_contacts, s.rank, s.h, s.k) == (8, 12, 8, 4, 0)
+
+
+@pytest.mark.parametrize("nx,ny", [(4, 3), (6, 5)])
+def test_full_fig8_lattice_is_rigid(nx, ny):
+    # With no contact removed the triangulated lattice between fixed walls has no mechanism: rank = n_dof
+    # (2 n + 1: the lid's vertical DOF), h = n_c - n_dof frictionless and d n_c - (3 n + 1) frictional.
+    net = fig8_network(nx=nx, ny=ny, removal=0.0)
+    n = nx * ny
+    n_c = ny * (nx - 1) + (ny - 1) * (2 * nx - 1) + 2 * nx + ny
+    assert net.n_contacts == n_c
+    s0, s1 = structure(net, False), structure(net, True)
+    assert (s0.rank, s0.h, s0.k) == (2 * n + 1, n_c - 2 * n - 1, 0)
+    assert (s1.rank, s1.h, s1.k) == (3 * n + 1, 2 * n_c - 3 * n - 1, 0)
+
+
+def test_structure_report_fields():
+    net = random_network(n=16, dim=2, seed=1, load="gravity")
+    s = structure(net)
+    d = s.as_dict()
+    for key in ("n_dof", "n_contacts", "m", "n_unknowns", "rank", "h", "k", "rank_method", "rank_tol",
+                "rank_seconds", "n_rattlers", "coordination", "coordination_force"):
+        assert key in d
+    assert d["coordination_force"] is None
+    text = str(s)
+    assert f"rank(H) = {s.rank} (dense SVD, tol" in text and f"h = {s.h}, mechanisms k = {s.k}" in text
+    assert s.rank_tol > 0
+    with_forces = net.with_forces(np.ones(net.n_contacts))
+    assert structure(with_forces).coordination_force is not None
+
+
+# ---------------------------------------------------------- numerical rank
+
+
+def rank_deficient(m: int, n: int, r: int, seed: int) -> sp.csr_matrix:
+    """A sparse m x n matrix of rank r: r sparse independent columns, the others combinations of two."""
+    rng = np.random.default_rng(seed)
+    B = sp.random(m, r, density=0.05, random_state=rng, format="csc") + sp.eye(m, r, format="csc")
+    cols = [B[:, k] for k in range(r)]
+    for _ in range(n - r):
+        a, b = rng.choice(r, size=2, replace=False)
+        cols.append(rng.normal() * B[:, a] + rng.normal() * B[:, b])
+    A = sp.hstack(cols).tocsc()
+    return A[:, rng.permutation(n)].tocsr()
+
+
+@pytest.mark.parametrize("m,n,r,seed", [(60, 90, 40, 0), (120, 80, 55, 1), (200, 260, 150, 2)])
+def test_dense_svd_rank_of_rank_deficient_matrices(m, n, r, seed):
+    A = rank_deficient(m, n, r, seed)
+    rank, method, tol = numerical_rank(A, "svd")
+    assert (rank, method) == (r, "dense SVD")
+    s = np.linalg.svd(A.toarray(), compute_uv=False)
+    assert tol == pytest.approx(max(m, n) * np.finfo(float).eps * s[0])
+    assert rank == np.linalg.matrix_rank(A.toarray())
+    assert numerical_rank(A.toarray(), "svd")[0] == r  # dense input too
+
+
+@needs_spqr
+@pytest.mark.parametrize("m,n,r,seed", [(60, 90, 40, 0), (120, 80, 55, 1), (200, 260, 150, 2), (300, 500, 120, 3)])
+def test_spqr_and_dense_svd_agree(m, n, r, seed):
+    A = rank_deficient(m, n, r, seed)
+    rank_q, method, tol = numerical_rank(A, "spqr")
+    assert method == "SuiteSparseQR" and tol > 0
+    assert rank_q == numerical_rank(A, "svd")[0] == r
+    assert numerical_rank(A.T.tocsr(), "spqr")[0] == r
+
+
+@needs_spqr
+@pytest.mark.parametrize("friction", [False, True])
+def test_spqr_and_dense_svd_agree_on_equilibrium_matrices(friction):
+    for net in (fig8_network(nx=8, ny=6, seed=2), random_network(n=27, dim=3, seed=3, load="gravity"),
+                random_network(n=25, dim=2, seed=4, boundary="periodic")):
+        H = equilibrium_matrix(net, friction)
+        assert numerical_rank(H, "spqr")[0] == numerical_rank(H, "svd")[0]
+
+
+def test_numerical_rank_edge_cases():
+    assert numerical_rank(sp.csr_matrix((0, 5)))[0] == 0
+    assert numerical_rank(np.zeros((3, 4)), "svd")[0] == 0
+    assert numerical_rank(np.eye(4))[1] == "dense SVD"  # auto picks the SVD for small problems
+    with pytest.raises(ValueError, match=r"numerical_rank: unknown method 'lu'; expected 'auto', 'svd' or 'spqr'"):
+        numerical_rank(np.eye(2), "lu")
+
+
+@needs_spqr
+@pytest.mark.slow
+def test_rank_of_a_20000_contact_network_with_spqr():
+    # the full 100 x 75 lattice (22 426 contacts) has the hand count rank = n_dof, h = n_c - n_dof
+    net = fig8_network(nx=100, ny=75, removal=0.0)
+    t0 = time.perf_counter()
+    s = structure(net, friction=False, rank_method="spqr")
+    n = 7500
+    assert (s.rank, s.k, s.h) == (2 * n + 1, 0, net.n_contacts - 2 * n - 1)
+    s1 = structure(net, friction=True, rank_method="spqr")
+    assert (s1.rank, s1.k) == (3 * n + 1, 0)
+    # with 10 % of the contacts removed (20 211 contacts): the rank is the same seen from H and H^T
+    net = fig8_network(nx=100, ny=75, seed=1)
+    assert net.n_contacts > 20_000
+    H = equilibrium_matrix(net)
+    rank = numerical_rank(H, "spqr")[0]
+    assert rank == numerical_rank(H.T.tocsr(), "spqr")[0]
+    assert 0 < net.n_contacts - rank and rank <= H.shape[0]
+    print(f"spqr rank of 20 000-contact networks: {time.perf_counter() - t0:.2f} s in all")
+
+
+# --------------------------------------------------- rattlers, coordination
+
+
+def test_rattlers_and_coordination_by_hand():
+    # a 2 x 2 square packing in its box plus a fifth disk touching only disk 3 (no load on it): a rattler
+    pos = [[1.0, 1.0], [1.0, 3.0], [3.0, 1.0], [3.0, 3.0], [3.0, 5.0]]
+    walls = [Wall([0, 0], [0, 1], name="bottom"), Wall([0, 0], [1, 0], name="left"),
+             Wall([4, 0], [-1, 0], name="right"), Wall([0, 6], [0, -1], name="top")]
+    pairs = [[0, 1], [0, 2], [1, 3], [2, 3], [3, 4], [5, 0], [5, 2], [6, 0], [6, 1], [7, 2], [7, 3]]
+    net = ContactNetwork(pos, np.ones(5), pairs, boundaries=walls)
+    # frictionless z_min = d + 1 = 3: disk 4 has 1 contact -> rattler; then disk 3 keeps 1, 2, right wall (3)
+    assert rattlers(net, friction=False).tolist() == [4]
+    c = coordination(net)
+    assert c["n_contacts_pp"] == 5 and c["n_contacts_wall"] == 6
+    assert c["z"] == pytest.approx(2 * 5 / 5)
+    assert c["z_nonrattler"] == pytest.approx(2 * 4 / 4)
+    assert c["n_rattlers"] == 1
+    # a load on disk 4 balanced by its single contact keeps it
+    loaded = net.replace(loads=np.r_[np.zeros((4, 2)), [[0.0, -1.0]]])
+    assert rattlers(loaded, friction=False).tolist() == []
+    # near-contacts with a positive gap do not count
+    apart = net.replace(positions=np.r_[np.array(pos[:4]), [[3.0, 5.1]]], pairs=pairs)
+    assert geometric_contacts(apart).tolist() == [True] * 4 + [False] + [True] * 6
+    # frictional z_min = 2: disk 4 with one contact is still a rattler, the others are not
+    assert rattlers(net, friction=True).tolist() == [4]
+
+
+def test_force_carrying_threshold():
+    net = random_network(n=9, dim=2, seed=0, load="gravity")
+    r = np.ones(net.n_contacts)
+    r[0] = 0.0
+    r[1] = 1e-12  # below FORCE_FLOOR * <N>
+    r[2] = -1.0
+    mask = force_carrying(net, r)
+    assert mask.tolist() == [False, False, False] + [True] * (net.n_contacts - 3)
+    assert not force_carrying(net, np.zeros(net.n_contacts)).any()
+    # rattlers follow the force-carrying contacts once forces are known
+    with_f = net.with_forces(r)
+    s = structure(with_f)
+    assert s.coordination_force["n_contacts_pp"] + s.coordination_force["n_contacts_wall"] == net.n_contacts - 3
