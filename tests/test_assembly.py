@@ -565,7 +565,7 @@ def test_body_residuals_of_consistent_load_vanish():
 # --------------------------------------------------------------- hypothesis
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, database=None)
 @given(seed=st.integers(0, 10_000), dim=st.sampled_from([2, 3]), periodic=st.booleans(), friction=st.booleans())
 def test_property_HT_v_equals_direct_relative_velocity(seed, dim, periodic, friction):
     net = random_network(n=9 if dim == 2 else 27, dim=dim, seed=seed, load="random",
@@ -577,3 +577,29 @@ def test_property_HT_v_equals_direct_relative_velocity(seed, dim, periodic, fric
     u = (equilibrium_matrix(net, friction).T @ v).reshape(-1, m)
     ref = direct_relative_velocity(net, dx, dth if friction else np.zeros_like(dth), dwall, E)
     np.testing.assert_allclose(u, ref[:, :m], atol=1e-11)
+
+
+unit_vectors = st.integers(2, 3).flatmap(
+    lambda d: st.lists(st.floats(-1.0, 1.0, allow_nan=False), min_size=d, max_size=d)
+    .filter(lambda v: np.linalg.norm(v) > 1e-3)
+    .map(lambda v: np.asarray(v) / np.linalg.norm(v))
+)
+
+
+@settings(max_examples=100, deadline=None, database=None)
+@given(n=unit_vectors)
+def test_property_local_basis_orthonormal_right_handed(n):
+    from contactopt.frames import local_basis
+
+    B = local_basis(n[None, :])[0]
+    d = n.size
+    np.testing.assert_array_equal(B[0], n)
+    np.testing.assert_allclose(B @ B.T, np.eye(d), atol=1e-12)
+    assert np.linalg.det(B) == pytest.approx(1.0, abs=1e-12)
+    if d == 2:
+        np.testing.assert_allclose(B[1], [-n[1], n[0]], atol=0)  # n turned by +90 degrees
+    else:
+        e = np.zeros(3)
+        e[np.argmin(np.abs(n))] = 1.0
+        assert abs(B[1] @ e) < 1e-12  # t1 = unit(n x e) is orthogonal to the least-aligned axis
+        np.testing.assert_allclose(B[2], np.cross(n, B[1]), atol=1e-15)
