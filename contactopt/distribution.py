@@ -284,7 +284,7 @@ def histogram(
     scale : {"linear", "log"}
     range : (lo, hi), optional
         Binned range; default ``[0, max x]`` (linear) or ``[max(min x, 1e-3
-        max x), max x]`` (log).
+        max x), max x]`` (log; widened by a factor 2 each way when every x is equal).
 
     Raises
     ------
@@ -308,6 +308,8 @@ def histogram(
         if pos.size == 0:
             raise ContactoptError("histogram: log bins need positive values; every x is <= 0")
         lo, hi = (max(float(pos.min()), 1e-3 * xmax), xmax) if range is None else range
+        if range is None and hi <= lo:  # all values equal: one factor of 2 either side
+            lo, hi = 0.5 * lo, 2.0 * hi
         if not (lo > 0 and hi > lo):
             raise ContactoptError(f"histogram: log range must have 0 < lo < hi, got {(lo, hi)}")
         edges = np.geomspace(lo, hi, bins + 1)
@@ -664,7 +666,11 @@ def fit_mueth(
         a = n / v.size / np.exp(_log_mueth_norm(b, beta, x_min))
         return {"a": float(a), "b": b, "beta": beta}, -float(best.fun), int(n)
 
-    return _bootstrap("mueth", xs, est, (x_min, float("inf")), 2, n_boot, seed)
+    res = _bootstrap("mueth", xs, est, (x_min, float("inf")), 2, n_boot, seed)
+    if res.defined and res.params["b"] > 1 - 1e-6:
+        note = "b is at its bound 1 (f(0) = 0): the data fall towards N = 0 faster than Eq. 2 allows"
+        res.message = f"{res.message}; {note}" if res.message else note
+    return res
 
 
 def _eq5_derived(p: dict[str, float]) -> dict[str, float]:
@@ -789,7 +795,7 @@ def compare_models(
     aic = {k: f.aic for k, f in fits.items()}
     ok = {k: v for k, v in aic.items() if np.isfinite(v)}
     if not ok:
-        return ModelComparison("AIC = 2k - 2 ln L (unbinned, x >= x_min)", fits, aic,
+        return ModelComparison(f"AIC = 2k - 2 ln L (unbinned, N/<N> >= {x_min:g})", fits, aic,
                                {k: float("nan") for k in aic}, None, [],
                                "no model could be fitted: " + "; ".join(f.message for f in fits.values()))
     best = min(ok, key=lambda k: ok[k])

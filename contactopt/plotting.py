@@ -53,8 +53,9 @@ FIGSIZE = (6.4, 4.8)
 
 
 def new_axes(figsize: tuple[float, float] = FIGSIZE, dpi: float = 100.0, polar: bool = False) -> Axes:
-    """A fresh axes on a new (pyplot-free) figure of ``figsize`` inches."""
-    fig = Figure(figsize=figsize, dpi=dpi)
+    """A fresh axes on a new (pyplot-free) figure of ``figsize`` inches, constrained layout
+    (labels are never clipped; the pixel size stays ``figsize * dpi``)."""
+    fig = Figure(figsize=figsize, dpi=dpi, layout="constrained")
     return fig.add_subplot(projection="polar" if polar else None)
 
 
@@ -80,6 +81,9 @@ def save_figure(obj: Axes | Figure, path: str | os.PathLike[str], dpi: float = 1
     try:
         with os.fdopen(fd, "wb") as fh:
             fig.savefig(fh, format=fmt, dpi=dpi)  # type: ignore[union-attr]
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes the file private; give it the usual mode
         os.replace(tmp, out)
     except BaseException:
         if os.path.exists(tmp):
@@ -327,7 +331,8 @@ def plot_distribution(
         and both axes logarithmic.
     bins : int
     fits : mapping label -> FitResult or list of FitResult, optional
-        Fitted densities overlaid (over each fit's range, clipped to the data);
+        Fitted densities overlaid (over each fit's range, clipped to the
+        occupied bins; the P axis starts just below the smallest density);
         labels carry value ± bootstrap error.
     title : str, optional
 
@@ -342,8 +347,7 @@ def plot_distribution(
     data = samples if isinstance(samples, Mapping) else {"": samples}
     markers = "osd^vp<>"
     colours = {label: f"C{k % 10}" for k, label in enumerate(list(data) + [f for f in (fits or {}) if f not in data])}
-    xmax = 0.0
-    xmin = np.inf
+    xmax, xmin, ymin = 0.0, np.inf, np.inf
     for k, (label, s) in enumerate(data.items()):
         x = s.x if isinstance(s, ForceSample) else np.asarray(s, dtype=float)
         h = histogram(x, bins=bins, scale="linear" if scale == "linlog" else "log")
@@ -354,12 +358,13 @@ def plot_distribution(
                     ms=4, capsize=2, lw=0.8, color=colours[label],
                     label=f"{label} (n={x.size})" if label else f"n={x.size}")
         xmax = max(xmax, float(h.edges[1:][ok].max()))
-        xmin = min(xmin, float(h.edges[:-1][ok].min()) if scale == "loglog" else 0.0)
+        xmin = min(xmin, float(h.edges[:-1][ok].min()))
+        ymin = min(ymin, float(dens.min()))
     for label, fl in (fits or {}).items():
         for fit in ([fl] if isinstance(fl, FitResult) else list(fl)):
             if not fit.defined:
                 continue
-            lo = max(fit.fit_range[0], xmin if scale == "loglog" else 0.0, 1e-6)
+            lo = max(fit.fit_range[0], xmin, 1e-6)  # fitted curves stay where there are data
             hi = min(fit.fit_range[1], xmax)
             if hi <= lo:
                 continue
@@ -367,12 +372,14 @@ def plot_distribution(
             ax.plot(grid, fit.pdf(grid), ls=_FIT_STYLE.get(fit.model, "-"), lw=1.4, color=colours[label],
                     label=(f"{label}: " if label else "") + _fit_label(fit))
     ax.set_yscale("log")
+    if np.isfinite(ymin):
+        ax.set_ylim(bottom=0.3 * ymin)
     if scale == "loglog":
         ax.set_xscale("log")
     ax.axvline(1.0, color="0.7", lw=0.8, zorder=0)
     ax.set_xlabel("N / ⟨N⟩")
     ax.set_ylabel("P(N / ⟨N⟩)")
-    ax.legend(fontsize=8, loc="lower left" if scale == "linlog" else "best")
+    ax.legend(fontsize=8, loc="upper right" if scale == "linlog" else "lower left")
     if title:
         ax.set_title(title, fontsize=10)
     return ax
@@ -425,7 +432,6 @@ def plot_fabric_rose(
     """
     if ax is None:
         ax = new_axes(figsize=(6.4, 6.4), polar=True)
-        ax.figure.subplots_adjust(top=0.86, bottom=0.16)
     if getattr(ax, "name", "") != "polar":
         raise ContactoptError("plot_fabric_rose: ax must be polar (projection='polar')")
     smp = force_sample(network, r, floor=floor)

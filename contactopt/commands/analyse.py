@@ -1,0 +1,331 @@
+"""``contactopt analyse FILE``: force-network statistics of a network file with forces.
+
+Prints a table (or, with ``--json``, one JSON object) of everything
+:mod:`contactopt.distribution` and :mod:`contactopt.stress` measure, and with
+``--figures DIR`` writes the figures of :mod:`contactopt.plotting` there.
+NaN and infinite values are written as ``null`` in JSON.
+
+JSON keys
+---------
+``file``
+    The path given.
+``network``
+    ``dim``, ``n_particles``, ``n_boundaries``, ``n_contacts``, ``periodic``.
+``options``
+    ``xi``, ``exclude_walls``, ``floor``, ``x_min``, ``n_boot``, ``seed``, ``volume``.
+``sample``
+    Which contacts enter ``<N>`` (:class:`contactopt.distribution.ForceSample`):
+    ``n_used``, ``mean_force`` (N), ``n_contacts``, ``n_wall_excluded``,
+    ``n_below_floor``, ``n_negative``, ``floor``, ``exclude_walls``.
+``coordination``
+    ``geometric`` and ``force_carrying``, each
+    :func:`contactopt.structure.coordination` (``z``, ``z_nonrattler``,
+    ``n_contacts_pp``, ``n_contacts_wall``, ``n_rattlers``).
+``histograms``
+    ``linear`` and ``log``: ``edges``, ``centres``, ``counts``, ``density``,
+    ``density_err``, ``n``, ``scale`` (of ``N/<N>``).
+``fits``
+    ``exponential_tail`` (Eq. 1, ``beta``), ``power_law`` (``alpha`` below 1),
+    ``mueth`` (Eq. 2: ``a``, ``b``, ``beta``), ``two_branch`` (Eqs. 3-4:
+    ``alpha``, ``beta``, ``k``; ``derived``: ``k_eq4``, ``eq5_beta_squared``,
+    ``eq5_rhs``, ``eq5_relative_residual``, ``eq5_beta``), ``exponential``;
+    each with ``params``, ``stderr`` (seeded bootstrap), ``ci``,
+    ``fit_range``, ``n_used``, ``n_boot``, ``seed``, ``log_likelihood``,
+    ``aic``, ``n_params``, ``defined``, ``message``.
+``model_comparison``
+    ``criterion``, ``aic``, ``delta_aic``, ``best``, ``indistinguishable``, ``message``.
+``weak_strong``
+    :class:`contactopt.distribution.WeakStrong` at ``xi`` with alpha from
+    ``power_law`` and beta from ``exponential_tail``: ``xi``, ``n_weak``,
+    ``n_strong``, ``weak_fraction``, ``pressure_share`` (measured sum of N),
+    ``predicted_eq9``, ``predicted_general``, ``alpha``, ``beta``, ``message``;
+    plus ``predicted_eq9_two_branch`` and ``predicted_general_two_branch``
+    from the joint fit.
+``strong_network``
+    :func:`contactopt.distribution.strong_network`.
+``stress``
+    :class:`contactopt.stress.StressState`: ``sigma``, ``asymmetry``, ``p``,
+    ``q``, ``q_over_p``, ``principal_values``, ``principal_directions``,
+    ``major_angle_deg``, ``volume``, ``volume_method``.
+``eq8``
+    :func:`contactopt.stress.eq8_check`.
+``fabric``
+    :func:`contactopt.stress.fabric_split` at ``xi``.
+``shear_contribution``
+    ``q_over_p``, ``at_xi`` (:meth:`ShearCurve.at`), ``message``, and
+    ``curve`` (``xi``, ``p_below``, ``q_below``, ``fabric_below``, ``n_below``).
+``figures``
+    Paths written (empty without ``--figures``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..distribution import (
+    X_MIN,
+    compare_models,
+    eq9_closed_form,
+    fit_exponential_tail,
+    fit_power_law,
+    force_sample,
+    histogram,
+    pressure_share,
+    strong_network,
+    weak_strong,
+)
+from ..errors import ContactoptError
+from ..network import ContactNetwork
+from ..stress import eq8_check, fabric_split, shear_contribution, stress_state
+from ..structure import FORCE_FLOOR, coordination, force_carrying, geometric_contacts
+
+__all__ = ["HELP", "add_arguments", "run", "analyse_network", "format_report", "write_figures"]
+
+HELP = "force-network statistics (P(N/<N>), fits, weak/strong, stress, q/p) of a network file"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", help="network file with forces (any format contactopt.read knows)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
+    p.add_argument("--figures", metavar="DIR", default=None, help="write the figures into DIR")
+    p.add_argument("--figure-format", choices=("png", "pdf"), default="png", help="figure file type (default png)")
+    p.add_argument("--xi", type=float, default=1.0, help="weak/strong threshold in units of <N> (default 1)")
+    p.add_argument("--exclude-walls", action="store_true", help="leave wall contacts out of P(N) and <N>")
+    p.add_argument("--floor", type=float, default=FORCE_FLOOR,
+                   help=f"forces <= floor * <N+> are left out (reported; default {FORCE_FLOOR:g})")
+    p.add_argument("--x-min", type=float, default=X_MIN, help=f"lower end of the fit ranges (default {X_MIN:g})")
+    p.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples per fit (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--volume", default="auto",
+                   help="stress volume: auto, cell, cylinder, box, hull or a number (default auto)")
+
+
+def _volume(spec: str) -> str | float:
+    try:
+        return float(spec)
+    except ValueError:
+        return spec
+
+
+def analyse_network(
+    network: ContactNetwork,
+    xi: float = 1.0,
+    exclude_walls: bool = False,
+    floor: float = FORCE_FLOOR,
+    x_min: float = X_MIN,
+    n_boot: int = 200,
+    seed: int = 0,
+    volume: str | float = "auto",
+) -> dict[str, Any]:
+    """Every statistic of ``contactopt analyse`` as a dict (keys in the module docstring, without
+    ``file`` and ``figures``; values may be NaN, which :func:`run` writes as null)."""
+    smp = force_sample(network, exclude_walls=exclude_walls, floor=floor)
+    tail = fit_exponential_tail(smp, n_boot=n_boot, seed=seed)
+    weak = fit_power_law(smp, x_min=x_min, n_boot=n_boot, seed=seed)
+    cmp = compare_models(smp, x_min=x_min, n_boot=n_boot, seed=seed)
+    two = cmp.fits["two_branch"]
+    ws = weak_strong(smp, xi, alpha=weak.params.get("alpha"), beta=tail.params.get("beta"))
+    ws_d = ws.as_dict()
+    a2, b2 = two.params.get("alpha", math.nan), two.params.get("beta", math.nan)
+    ws_d["predicted_eq9_two_branch"] = eq9_closed_form(a2, b2) if xi == 1.0 and two.defined else math.nan
+    ws_d["predicted_general_two_branch"] = pressure_share(a2, b2, xi) if two.defined else math.nan
+    curve = shear_contribution(network, xi=None, volume=volume, exclude_walls=exclude_walls, floor=floor)
+    return {
+        "network": {"dim": network.dim, "n_particles": network.n_particles, "n_boundaries": network.n_boundaries,
+                    "n_contacts": network.n_contacts, "periodic": network.cell is not None},
+        "options": {"xi": xi, "exclude_walls": exclude_walls, "floor": floor, "x_min": x_min, "n_boot": n_boot,
+                    "seed": seed, "volume": volume},
+        "sample": smp.as_dict(),
+        "coordination": {
+            "geometric": coordination(network, geometric_contacts(network)),
+            "force_carrying": coordination(network, force_carrying(network, floor=floor)),
+        },
+        "histograms": {"linear": histogram(smp, scale="linear").as_dict(), "log": histogram(smp, scale="log").as_dict()},
+        "fits": {"exponential_tail": tail.as_dict(), "power_law": weak.as_dict(),
+                 **{k: f.as_dict() for k, f in cmp.fits.items()}},
+        "model_comparison": cmp.as_dict(),
+        "weak_strong": ws_d,
+        "strong_network": strong_network(network, smp, xi),
+        "stress": stress_state(network, volume=volume).as_dict(),
+        "eq8": eq8_check(network, volume=volume, sample=smp),
+        "fabric": fabric_split(network, xi=xi, exclude_walls=exclude_walls, floor=floor, volume=volume),
+        "shear_contribution": {"q_over_p": curve.q_over_p, "at_xi": curve.at(xi), "message": curve.message,
+                               "curve": {k: v.tolist() for k, v in (("xi", curve.xi), ("p_below", curve.p_below),
+                                                                    ("q_below", curve.q_below),
+                                                                    ("fabric_below", curve.fabric_below),
+                                                                    ("n_below", curve.n_below))}},
+    }
+
+
+def write_figures(network: ContactNetwork, report: dict[str, Any], folder: str | Path, fmt: str = "png"
+                  ) -> list[str]:
+    """Write the force picture, P(N/<N>) (lin-log, log-log), q/p vs xi and the fabric rose into ``folder``."""
+    from .. import plotting as cp
+    from ..distribution import FitResult
+
+    opts = report["options"]
+    out = Path(folder)
+    smp = force_sample(network, exclude_walls=opts["exclude_walls"], floor=opts["floor"])
+    paths = []
+    big = network.n_particles > 2000
+    size = (11.0, 8.0) if big else cp.FIGSIZE
+    if network.dim == 2:
+        ax = cp.plot_force_chains(network, ax=cp.new_axes(size), outlines=not big, floor=opts["floor"])
+        paths.append(cp.save_figure(ax, out / f"force_chains.{fmt}"))
+    else:
+        ax = cp.plot_force_layer(network, ax=cp.new_axes(size), floor=opts["floor"])
+        paths.append(cp.save_figure(ax, out / f"force_layer.{fmt}"))
+    fits = [FitResult(**_fit_kwargs(report["fits"][k])) for k in ("exponential_tail", "power_law", "two_branch")]
+    fits = [f for f in fits if f.defined]
+    for scale in ("linlog", "loglog"):
+        ax = cp.plot_distribution({"contacts": smp}, scale=scale, fits={"contacts": fits},
+                                  title=f"P(N/<N>), <N> = {smp.mean_force:.4g} N")
+        paths.append(cp.save_figure(ax, out / f"distribution_{scale}.{fmt}"))
+    curve = shear_contribution(network, volume=opts["volume"], exclude_walls=opts["exclude_walls"],
+                               floor=opts["floor"])
+    paths.append(cp.save_figure(cp.plot_shear_contribution(curve), out / f"q_over_p.{fmt}"))
+    plane = (0, 1) if network.dim == 2 else (0, 2)
+    ax = cp.plot_fabric_rose(network, xi=opts["xi"], plane=plane, floor=opts["floor"])
+    paths.append(cp.save_figure(ax, out / f"fabric_rose.{fmt}"))
+    return [str(p) for p in paths]
+
+
+def _fit_kwargs(d: dict[str, Any]) -> dict[str, Any]:
+    kw = dict(d)
+    kw["ci"] = {k: tuple(v) for k, v in kw["ci"].items()}
+    kw["fit_range"] = tuple(kw["fit_range"])
+    return kw
+
+
+def _clean(obj: Any) -> Any:
+    """JSON-safe copy: numpy scalars to Python, NaN/inf to None."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _clean(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(float(obj)) else None
+    return obj
+
+
+def _num(v: Any, fmt: str = ".4g") -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "n/a"
+    return format(v, fmt)
+
+
+def _pm(fit: dict[str, Any], key: str) -> str:
+    if not fit["defined"]:
+        return "undefined"
+    return f"{_num(fit['params'][key])} ± {_num(fit['stderr'].get(key))}"
+
+
+def format_report(rep: dict[str, Any]) -> str:
+    """The readable table printed by ``contactopt analyse``."""
+    s, f, ws, st, e8, fab, sc = (rep["sample"], rep["fits"], rep["weak_strong"], rep["stress"], rep["eq8"],
+                                 rep["fabric"], rep["shear_contribution"])
+    net, cg, cf, sn = rep["network"], rep["coordination"]["geometric"], rep["coordination"]["force_carrying"], \
+        rep["strong_network"]
+    L: list[str] = []
+
+    def row(name: str, value: str) -> None:
+        L.append(f"  {name:<38} {value}")
+
+    L.append(f"network: {net['dim']}D, {net['n_particles']} particles, {net['n_boundaries']} boundary bodies, "
+             f"{net['n_contacts']} contacts{' (periodic)' if net['periodic'] else ''}")
+    L.append("contacts in the statistics")
+    row("used (force-carrying)", f"{s['n_used']} of {s['n_contacts']}")
+    row("below the floor", f"{s['n_below_floor']} (floor {s['floor']:g} <N+>, {s['n_negative']} negative)")
+    row("wall contacts excluded", f"{s['n_wall_excluded']}")
+    row("<N>", f"{_num(s['mean_force'])} N")
+    L.append("coordination (particle-particle)")
+    row("z geometric / non-rattlers", f"{_num(cg['z'], '.3f')} / {_num(cg['z_nonrattler'], '.3f')} "
+        f"({int(cg['n_rattlers'])} rattlers)")
+    row("z force-carrying / non-rattlers", f"{_num(cf['z'], '.3f')} / {_num(cf['z_nonrattler'], '.3f')} "
+        f"({int(cf['n_rattlers'])} rattlers)")
+    L.append("fits of P(N/<N>) (value ± bootstrap s.d.; range of N/<N>)")
+    t, w, m, tb = f["exponential_tail"], f["power_law"], f["mueth"], f["two_branch"]
+    row("Eq. 1 tail beta", f"{_pm(t, 'beta')}  [{t['fit_range'][0]:g}, inf)  n={t['n_used']}")
+    row("weak power law alpha", f"{_pm(w, 'alpha')}  [{w['fit_range'][0]:g}, {w['fit_range'][1]:g})  n={w['n_used']}")
+    row("Eq. 2 Mueth b, beta", f"{_pm(m, 'b')}, {_pm(m, 'beta')}")
+    row("Eqs. 3-4 alpha, beta", f"{_pm(tb, 'alpha')}, {_pm(tb, 'beta')}")
+    if tb["defined"]:
+        d = tb["derived"]
+        row("Eq. 4 k (fit / formula)", f"{_num(tb['params']['k'])} / {_num(d['k_eq4'])}")
+        row("Eq. 5 beta^2 vs (1-alpha)(2-alpha)", f"{_num(d['eq5_beta_squared'])} vs {_num(d['eq5_rhs'])} "
+            f"({_num(100 * d['eq5_relative_residual'], '.2g')} %)")
+    for name in ("exponential_tail", "power_law", "mueth", "two_branch"):
+        if f[name]["message"]:
+            row(f"  note ({name})", f[name]["message"])
+    mc = rep["model_comparison"]
+    row("model comparison", f"{mc['message']}  [{mc['criterion']}]")
+    row("  delta AIC", ", ".join(f"{k} {_num(v, '.1f')}" for k, v in mc["delta_aic"].items()))
+    L.append(f"weak / strong at xi = {ws['xi']:g} <N>")
+    row("weak fraction", f"{_num(ws['weak_fraction'], '.3f')} ({ws['n_weak']} weak, {ws['n_strong']} strong)")
+    row("p_w/p measured (sum N)", _num(ws["pressure_share"], ".3f"))
+    row("p_w/p Eq. 9 / general (separate fits)", f"{_num(ws['predicted_eq9'], '.3f')} / "
+        f"{_num(ws['predicted_general'], '.3f')}")
+    row("p_w/p Eq. 9 / general (joint fit)", f"{_num(ws['predicted_eq9_two_branch'], '.3f')} / "
+        f"{_num(ws['predicted_general_two_branch'], '.3f')}")
+    if ws["message"]:
+        row("  note", ws["message"])
+    row("strong network components", f"{sn['n_components']} (largest: {sn['largest_particles']} particles, "
+        f"{sn['largest_contacts']} contacts, walls {sn['largest_walls'] or 'none'})")
+    L.append(f"stress (Love-Weber, V = {_num(st['volume'])} from {st['volume_method']})")
+    sig = np.asarray(st["sigma"])
+    row(f"sigma ({'N/m' if net['dim'] == 2 else 'Pa'}, compression > 0)", "; ".join(" ".join(_num(v, '.4g') for v in r) for r in sig))
+    row("p, q, q/p", f"{_num(st['p'])}, {_num(st['q'])}, {_num(st['q_over_p'], '.4f')}")
+    row("principal values", ", ".join(_num(v) for v in st["principal_values"]))
+    row("major direction (deg)", _num(st["major_angle_deg"], ".1f") + (" from x" if net["dim"] == 2 else " from z"))
+    row("Eq. 8 p = n_c <l N>/d", f"{_num(e8['p_eq8'])} (error {_num(e8['relative_error_eq8'], '.2e')})")
+    row("n_c <l><N>/d, l-N correlation", f"{_num(e8['p_uncorrelated'])}, {_num(e8['lN_correlation'], '.3e')}")
+    row("paper's n_c <l><N> (no 1/d)", _num(e8["paper_form"]))
+    L.append(f"weak/strong split of stress and fabric at xi = {ws['xi']:g} <N>")
+    row("p_w/p, q_w/p (stress)", f"{_num(fab.get('p_weak_over_p'), '.3f')}, {_num(fab.get('q_weak_over_p'), '.3f')}")
+    row("p_s/p, q_s/p (stress)", f"{_num(fab.get('p_strong_over_p'), '.3f')}, "
+        f"{_num(fab.get('q_strong_over_p'), '.3f')}")
+    row("fabric anisotropy all / weak / strong", f"{_num(fab['aniso'], '.3f')} / {_num(fab['aniso_weak'], '.3f')} / "
+        f"{_num(fab['aniso_strong'], '.3f')}  (q_phi/p_phi, signed on the stress frame)")
+    if fab["message"]:
+        row("  note", fab["message"])
+    row("q(xi)/p at xi, total q/p", f"{_num(sc['at_xi']['q_below'], '.4f')}, {_num(sc['q_over_p'], '.4f')}")
+    if sc["message"]:
+        row("  note", sc["message"])
+    if rep.get("figures"):
+        L.append("figures")
+        L.extend(f"  {p}" for p in rep["figures"])
+    return "\n".join(L)
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import io as cio
+
+    try:
+        net = cio.read(args.file)
+        rep = analyse_network(net, xi=args.xi, exclude_walls=args.exclude_walls, floor=args.floor,
+                              x_min=args.x_min, n_boot=args.n_boot, seed=args.seed, volume=_volume(args.volume))
+        rep["figures"] = write_figures(net, rep, args.figures, args.figure_format) if args.figures else []
+    except ContactoptError as exc:
+        print(f"contactopt analyse: {args.file}: {exc}", file=sys.stderr)
+        return 2
+    rep = {"file": args.file, **rep}
+    if args.json:
+        json.dump(_clean(rep), sys.stdout, indent=1, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print(f"{args.file}")
+        print(format_report(rep))
+    return 0
