@@ -61,6 +61,18 @@ def _arr(value: ArrayLike, name: str, shape: tuple[int | None, ...], dtype: Any 
     return arr
 
 
+def _int_arr(value: ArrayLike, name: str, shape: tuple[int | None, ...]) -> NDArray[np.int64]:
+    """:func:`_arr` for integer data: integer input is kept exact, float input must be finite and integral."""
+    if np.issubdtype(np.asarray(value).dtype, np.integer):
+        return _arr(value, name, shape, dtype=np.int64)
+    arr = _arr(value, name, shape)
+    bad = np.argwhere(arr != np.round(arr))
+    if bad.size:
+        where = tuple(int(v) for v in bad[0])
+        raise NetworkError(f"{name}: entry {where} is {arr[where]}; expected integers")
+    return arr.astype(np.int64)
+
+
 @dataclass(frozen=True, eq=False)
 class PeriodicCell:
     """An orthogonal cell ``[lo, hi]`` with some directions periodic.
@@ -242,14 +254,7 @@ class ContactNetwork:
         vel = np.zeros((n_p, d)) if velocities is None else _arr(velocities, "velocities", (n_p, d))
         spin = np.zeros((n_p, n_rot)) if spins is None else _arr(
             np.reshape(spins, (n_p, n_rot)) if np.size(spins) == n_p * n_rot else spins, "spins", (n_p, n_rot))
-        if ids is None or np.issubdtype(np.asarray(ids).dtype, np.integer):
-            uid = np.arange(n_p) if ids is None else _arr(ids, "ids", (n_p,), dtype=np.int64)
-        else:
-            fid = _arr(ids, "ids", (n_p,))
-            if np.any(fid != np.round(fid)):
-                a = int(np.flatnonzero(fid != np.round(fid))[0])
-                raise NetworkError(f"ids: particle {a} has id {fid[a]}; ids must be integers")
-            uid = fid.astype(np.int64)
+        uid = np.arange(n_p) if ids is None else _int_arr(ids, "ids", (n_p,))
         if np.unique(uid).size != n_p:
             vals, counts = np.unique(uid, return_counts=True)
             raise NetworkError(f"ids: particle id {int(vals[counts > 1][0])} is used more than once")
@@ -394,7 +399,7 @@ class ContactNetwork:
             frc = _arr(frc, "forces", (n_c, None))
             if frc.shape[1] < d:
                 frc = np.hstack([frc, np.zeros((n_c, d - frc.shape[1]))])
-        shf = None if shifts is None else _arr(shifts, "shifts", (n_c, d), dtype=np.int64)
+        shf = None if shifts is None else _int_arr(shifts, "shifts", (n_c, d))
         if shf is not None and self.cell is None and np.any(shf):
             raise NetworkError("shifts: nonzero periodic images given but the network has no periodic cell")
 

@@ -282,8 +282,14 @@ def test_more_pair_errors():
         base(shifts=[[0, 0], [1, 0], [0, 0], [0, 0], [0, 0]])
     with pytest.raises(NetworkError, match=r"ids: particle id 7 is used more than once"):
         base(ids=[7, 3, 7])
-    with pytest.raises(NetworkError, match=r"ids: particle 1 has id 1.5; ids must be integers"):
+    with pytest.raises(NetworkError, match=r"ids: entry \(1,\) is 1.5; expected integers"):
         base(ids=[0, 1.5, 2])
+    assert base(ids=np.array([2**60 + 1, 0, 5])).ids[0] == 2**60 + 1  # integer ids stay exact
+    cell = PeriodicCell([-5, -5], [9, 9], [True, True])
+    with pytest.raises(NetworkError, match=r"shifts: entry \(1, 0\) is 0.5; expected integers"):
+        base(pairs=PAIRS[:2], boundaries=[], cell=cell, shifts=[[0, 0], [0.5, 0]])
+    with pytest.raises(NetworkError, match=r"shifts: 1 NaN/inf value\(s\), first at index \(0, 1\)"):
+        base(pairs=PAIRS[:2], boundaries=[], cell=cell, shifts=[[0, np.nan], [0, 0]])
     with pytest.raises(NetworkError, match=r"gravity: expected a \(2,\) vector, got shape \(3,\)"):
         base().with_gravity([0, 0, -1])
 
