@@ -144,6 +144,26 @@ def test_liggghts_against_raw_file() -> None:
     assert np.array_equal(np.any(net.shifts[a] != 0, axis=1), cont[:, 8] == 1)
 
 
+def test_liggghts_box_refinement() -> None:
+    """The 7-digit header box is refined from the contacts crossing the boundary:
+    the normals from the centres then agree with the file's normal forces."""
+    cont, lo, hi = _dump(DATA / "liggghts_3d_N500" / "contacts.dump")
+    fn_dir = -cont[:, 9:12] / np.linalg.norm(cont[:, 9:12], axis=1)[:, None]  # from atom 1 to atom 2
+    refined = read(DATA / "liggghts_3d_N500")
+    header = read(DATA / "liggghts_3d_N500", refine_box=False)
+    info = refined.meta["box_refinement"]
+    assert info["used"] and info["header_lengths"] == pytest.approx((hi - lo).tolist(), rel=1e-12)
+    assert refined.cell is not None and np.allclose(refined.cell.lengths, hi - lo, rtol=1e-5)
+    for net, worst in ((refined, 1e-8), (header, None)):
+        a, j_is_2 = _pair_index(net, cont[:, 6], cont[:, 7])
+        n = np.where(j_is_2[:, None], net.normals[a], -net.normals[a])
+        miss = np.linalg.norm(n - fn_dir, axis=1)
+        if worst is None:
+            assert miss.max() > 1e-6  # the header box misplaces periodic images
+        else:
+            assert miss.max() < worst
+
+
 # --------------------------------------------------------------------- YADE
 def test_yade_against_raw_file() -> None:
     folder = DATA / "yade_3d_N500"
@@ -383,3 +403,58 @@ def test_convert_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert cio.read(tmp_path / "l.npz").boundaries[2].dofs == ("loaded", "fixed")
     assert main(["convert", str(DATA / "yade_3d_N500"), str(tmp_path / "y.xyz")]) == 2
     assert "cannot infer the format" in capsys.readouterr().err
+
+
+# ------------------------------------------------------- static problems
+SAMPLES = ["lammps_2d_N500", "lammps_3d_N500", "liggghts_3d_N500", "yade_3d_N500", "lmgc90_2d_N1000"]
+
+
+@pytest.mark.parametrize("case", SAMPLES)
+def test_fresh_dem_packing_is_a_static_problem(case: str, record_property: pytest.RecordProperty) -> None:
+    """Read as is, each sample is a well-posed static problem: frictionless it is
+    infeasible with a certificate checked here (H^T v >= 0, F.v > 0); with
+    friction the nearest admissible forces exist, satisfy equilibrium, and
+    their distance to the file's forces is measured."""
+    from contactopt.assembly import equilibrium_matrix, load_vector
+    from contactopt.static import solve_static
+
+    net = read(DATA / case)
+    res = solve_static(net, formulation="feasibility", friction=False)
+    if res.status == "infeasible":
+        assert res.mechanism is not None
+        H, F = equilibrium_matrix(net, False), load_vector(net, False)
+        u = H.T @ res.mechanism.v
+        assert u.min() >= -1e-9 * np.abs(u).max()
+        assert F @ res.mechanism.v > 0
+    else:
+        assert res.status == "solved" and res.equilibrium_residual() < 1e-6
+    near = cio.nearest_admissible(net, friction=True)
+    assert near["status"] == "solved"
+    assert near["equilibrium_residual"] < 1e-6
+    record_property("nearest_distance", near["distance"])
+    record_property("nearest_max_normal_change", near["max_normal_change"])
+    print(f"{case}: frictionless {res.status}; nearest admissible forces at relative distance "
+          f"{near['distance']:.3g}, max |dN| = {near['max_normal_change']:.3g} <N>")
+
+
+@pytest.mark.parametrize("case", ["lammps_2d_N500", "liggghts_3d_N500", "yade_3d_N500"])
+def test_min_compliance_against_file_forces(case: str, record_property: pytest.RecordProperty) -> None:
+    """Minimum-compliance forces with the DEM stiffness k_n (params.json) are in
+    equilibrium; they differ from the file's forces by a self-stress (DESIGN.md
+    section 3), whose size is measured and reported, not asserted away."""
+    from contactopt.assembly import equilibrium_matrix, load_vector
+    from contactopt.static import solve_static
+
+    net = read(DATA / case)
+    kn = net.meta["params"]["kn"]
+    res = solve_static(net, formulation="min_compliance", friction=True, options={"stiffness": kn})
+    assert res.status == "solved"
+    assert res.equilibrium_residual() < 1e-6
+    H, F = equilibrium_matrix(net, True), load_vector(net, True)
+    r_mc = res.r
+    assert np.abs(H @ r_mc.ravel() + F).max() < 1e-6 * net.forces[:, 0].mean()
+    diff = r_mc[:, 0] - net.forces[:, 0]
+    rel = float(np.linalg.norm(diff) / np.linalg.norm(net.forces[:, 0]))
+    record_property("min_compliance_relative_difference", rel)
+    print(f"{case}: |N_min_compliance - N_file| / |N_file| = {rel:.3g}, max {np.abs(diff).max() / net.forces[:, 0].mean():.3g} <N>")
+    assert np.isfinite(rel)

@@ -129,7 +129,7 @@ def test_networkx_attributes() -> None:
     i, j = net.pairs[a]
     e = G.edges[int(i), int(j)]
     assert e["normal"] == net.normals[a].tolist()
-    assert e["force"] == net.forces[a].tolist()
+    assert e["forces"] == net.forces[a].tolist()
     assert e["normal_force"] == net.forces[a, 0]
     # the degree of a particle is its number of contacts
     assert G.degree[p] == int(np.sum(net.pairs == p))

@@ -20,7 +20,7 @@ Edge attributes (one edge per contact)
     ``contact`` (index in the network's contact order), ``i`` and ``j`` (the
     ordered pair: the graph is undirected but the normal points from i to j),
     ``normal``, ``point``, ``gap``, ``mu``, ``shift`` (periodic image, d
-    ints), ``force`` (local reaction ``(r_n, r_t...)``, absent when the network
+    ints), ``forces`` (local reaction ``(r_n, r_t...)``, absent when the network
     carries no forces) and ``normal_force`` (r_n, for graph algorithms).
 
 Graph attributes
@@ -107,7 +107,7 @@ def to_networkx(network: ContactNetwork) -> nx.Graph:
             gap=float(network.gaps[a]), mu=float(network.mu[a]), shift=network.shifts[a].tolist(),
         )
         if network.forces is not None:
-            attrs["force"] = network.forces[a].tolist()
+            attrs["forces"] = network.forces[a].tolist()
             attrs["normal_force"] = float(network.forces[a, 0])
         G.add_edge(i, j, **attrs)
     return G
@@ -178,7 +178,7 @@ def from_networkx(G: nx.Graph, source: str = "graph") -> ContactNetwork:
         gaps[a] = _need(attrs, "gap", f"edge {a}", source)
         mu[a] = _need(attrs, "mu", f"edge {a}", source)
         if forces is not None:
-            forces[a] = _need(attrs, "force", f"edge {a}", source)
+            forces[a] = _need(attrs, "forces", f"edge {a}", source)
     try:
         boundaries = [boundary_from_dict(_need(G.nodes[n], "boundary", f"wall node {n}", source)) for n in walls]
         cell_rec = G.graph.get("cell")

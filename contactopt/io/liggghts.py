@@ -23,7 +23,13 @@ basis. With only ``force``, its normal part along the centre line is split off.
 LIGGGHTS prints the box bounds with 7 significant digits, so distances
 rebuilt across a periodic boundary are off by up to ~4e-7 m: gaps are taken
 from ``delta`` (``gap = -delta``), and when ``delta`` is absent the rebuilt
-gaps are used and ``meta["gap_source"]`` says so. Atoms, box, periodicity,
+gaps are used and ``meta["gap_source"]`` says so. With ``refine_box=True``
+(default) the periodic lengths are recovered from the contacts that cross the
+boundary, whose true branch vector is ``(R_1 + R_2 - delta) n`` with ``n``
+along ``-force_normal``: ``L_k = (b_k - (x_2 - x_1)_k) / s_k`` for each contact
+with image shift ``s_k != 0``, the median over them. The estimate is used only
+when the estimates agree to 1e-9 L and lie within the header's rounding
+(1e-5 L); ``meta["box_refinement"]`` records the lengths and the outcome. Atoms, box, periodicity,
 snapshots and the default load are read as for LAMMPS
 (:mod:`contactopt.io.lammps`). Wall contacts (``compute wall/gran/local``,
 mesh walls) are not read.
@@ -38,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import FormatError
-from ..network import ContactNetwork
+from ..network import ContactNetwork, PeriodicCell
 from ._dem import build_network, check_pairs, index_ids
 from ._dump import expand_columns
 from .lammps import _sidecar, pick_snapshots, read_atoms, split_dumps
@@ -76,6 +82,32 @@ def _expand(computes: dict[str, str]) -> dict[str, str]:
     return out
 
 
+def _refine_cell(cell: PeriodicCell, raw: NDArray[np.float64], dist: NDArray[np.float64],
+                 fn: NDArray[np.float64]) -> tuple[PeriodicCell, dict[str, Any]]:
+    """Periodic lengths from the contacts crossing the boundary (module docstring)."""
+    L = cell.lengths
+    shifts = cell.minimum_image(raw)
+    norm = np.linalg.norm(fn, axis=1)
+    ok = norm > 0
+    b_true = dist[:, None] * (-fn / np.where(ok, norm, 1.0)[:, None])
+    lengths = L.copy()
+    info: dict[str, Any] = {"header_lengths": L.tolist(), "used": False}
+    for k in np.flatnonzero(cell.periodic):
+        sel = ok & (shifts[:, k] != 0)
+        if not np.any(sel):
+            info["reason"] = f"no contact crosses the boundary along axis {k}"
+            return cell, info
+        est = (b_true[sel, k] - raw[sel, k]) / shifts[sel, k]
+        value = float(np.median(est))
+        if np.ptp(est) > 1e-9 * L[k] or abs(value - L[k]) > 1e-5 * L[k]:
+            info["reason"] = (f"axis {k}: estimates spread {float(np.ptp(est)):.3g} m around {value!r}, header "
+                              f"length {float(L[k])!r}; kept the header box")
+            return cell, info
+        lengths[k] = value
+    info.update(used=True, lengths=lengths.tolist(), reason="lengths from the contacts crossing the boundary")
+    return PeriodicCell(cell.lo, cell.lo + lengths, cell.periodic), info
+
+
 def read_liggghts(
     paths: list[Path],
     *,
@@ -85,11 +117,13 @@ def read_liggghts(
     ignore_columns: tuple[str, ...] = (),
     mu: float | None = None,
     density: float | None = None,
+    refine_box: bool = True,
 ) -> ContactNetwork:
     """Read a LIGGGHTS atom dump and ``pair/gran/local`` dump (module docstring).
 
     Parameters are those of :func:`contactopt.io.lammps.read_lammps`;
-    ``computes`` lists ``pair/gran/local`` keywords per compute ID.
+    ``computes`` lists ``pair/gran/local`` keywords per compute ID;
+    ``refine_box`` recovers the periodic lengths beyond the header's 7 digits.
     """
     params = _sidecar(paths)
     atoms_path, local_path = split_dumps(paths, "liggghts")
@@ -123,6 +157,14 @@ def read_liggghts(
     pairs = np.column_stack([i, j])
     check_pairs(pairs, None, str(local.path), lines)
     x, radii, cell = parts["positions"], parts["radii"], parts["cell"]
+    fn_raw = vec("fnx fny fnz")
+    refinement: dict[str, Any] = {"used": False, "reason": "refine_box=False"}
+    if refine_box and cell is not None:
+        if fn_raw is None or "delta" not in qmap:
+            refinement["reason"] = "needs the force_normal and delta keywords"
+        else:
+            cell, refinement = _refine_cell(cell, x[j] - x[i], radii[i] + radii[j] - local.data[:, qmap["delta"]],
+                                            fn_raw[:, :d])
     delta_b = x[j] - x[i]
     if cell is not None:
         delta_b = delta_b + cell.minimum_image(delta_b) * cell.lengths
@@ -150,7 +192,7 @@ def read_liggghts(
     meta: dict[str, Any] = {
         "format": "liggghts", "timestep": atoms.timestep, "files": [str(atoms.path), str(local.path)],
         "box": {"lo": lo.tolist(), "hi": hi.tolist(), "boundary": list(boundary)},
-        "mu_source": mu_src, "gap_source": gap_source,
+        "mu_source": mu_src, "gap_source": gap_source, "box_refinement": refinement,
         "mass_model": "sphere masses and 2/5 m R^2",
         "conventions": "forces on atom 1: r_n = |force_normal|, r_t from -force_tangential (force on atom 2)",
     }
