@@ -224,7 +224,7 @@ def equilibrium_matrix(network: ContactNetwork, friction: bool = False) -> sp.cs
                 vals.append(-lxe_i[pp, :, ax].ravel())
     # cell strain: u_k += e_k . (E b), E = sym basis of (alpha, beta)
     cell = network.cell
-    if cell is not None and cell.stress is not None:
+    if cell is not None and cell.stress is not None and cell.periodic.any():
         bv = network.branch_vectors
         first = int(np.flatnonzero(dofs.kind == KIND_STRAIN)[0])
         for c, (al, be) in enumerate(cell.strain_components()):
@@ -254,7 +254,7 @@ def load_vector(network: ContactNetwork, friction: bool = False) -> NDArray[np.f
     for (b, ax), r in _boundary_rows(network, dofs).items():
         F[r] = network.boundaries[b - network.n_particles].load[ax]
     cell = network.cell
-    if cell is not None and cell.stress is not None:
+    if cell is not None and cell.stress is not None and cell.periodic.any():
         first = int(np.flatnonzero(dofs.kind == KIND_STRAIN)[0])
         for c, (al, be) in enumerate(cell.strain_components()):
             F[first + c] = -cell.volume * cell.stress[al, be]
@@ -362,7 +362,7 @@ def cell_stress(network: ContactNetwork, r: ArrayLike | None = None) -> NDArray[
     rr = network.forces if r is None else np.asarray(r, dtype=float)
     if rr is None:
         raise NetworkError("cell_stress: the network carries no forces; pass r")
-    rr = rr.reshape(network.n_contacts, -1)
+    rr = rr.reshape(network.n_contacts, -1) if rr.size else np.zeros((0, 1))
     f = np.einsum("akl,ak->al", network.basis[:, : rr.shape[1]], rr)
     s = np.einsum("ak,al->kl", f, network.branch_vectors) / network.cell.volume
     return 0.5 * (s + s.T)

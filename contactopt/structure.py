@@ -92,29 +92,29 @@ def numerical_rank(H: sp.spmatrix | NDArray[np.float64], method: str = "auto") -
     shape = H.shape
     if method == "auto":
         method = "svd" if shape[0] * shape[1] <= DENSE_LIMIT else "spqr"
+    if method not in ("svd", "spqr"):
+        raise ValueError(f"numerical_rank: unknown method {method!r}; expected 'auto', 'svd' or 'spqr'")
     if min(shape) == 0:
-        return 0, method, 0.0
+        return 0, "dense SVD" if method == "svd" else "SuiteSparseQR", 0.0
     if method == "svd":
         A = H.toarray() if sp.issparse(H) else np.asarray(H)  # type: ignore[union-attr]
         s = sla.svdvals(A)
         tol = max(shape) * np.finfo(float).eps * (s[0] if s.size else 0.0)
         return int(np.sum(s > tol)), "dense SVD", float(tol)
-    if method == "spqr":
-        try:
-            import sparseqr
-        except ImportError as exc:  # pragma: no cover - depends on the machine
-            raise ImportError(
-                "the rank of a large H needs SuiteSparseQR: apt-get install libsuitesparse-dev && "
-                "pip install 'contactopt[sparse]' (or pass method='svd' for a dense SVD)"
-            ) from exc
-        A = sp.coo_matrix(H).T  # see the module docstring: factor H^T
-        colnorm = np.sqrt(np.asarray(A.multiply(A).sum(axis=0)).ravel())
-        tol = 20.0 * (shape[0] + shape[1]) * np.finfo(float).eps * float(colnorm.max())
-        B = np.zeros((shape[1], 1))
-        with _quiet_fd():
-            _, _, _, rank = sparseqr.rz(A, B, tolerance=tol)
-        return int(rank), "SuiteSparseQR", tol
-    raise ValueError(f"numerical_rank: unknown method {method!r}; expected 'auto', 'svd' or 'spqr'")
+    try:
+        import sparseqr
+    except ImportError as exc:  # pragma: no cover - depends on the machine
+        raise ImportError(
+            "the rank of a large H needs SuiteSparseQR: apt-get install libsuitesparse-dev && "
+            "pip install 'contactopt[sparse]' (or pass method='svd' for a dense SVD)"
+        ) from exc
+    A = sp.coo_matrix(H).T  # see the module docstring: factor H^T
+    colnorm = np.sqrt(np.asarray(A.multiply(A).sum(axis=0)).ravel())
+    tol = 20.0 * (shape[0] + shape[1]) * np.finfo(float).eps * float(colnorm.max())
+    B = np.zeros((shape[1], 1))
+    with _quiet_fd():
+        _, _, _, rank = sparseqr.rz(A, B, tolerance=tol)
+    return int(rank), "SuiteSparseQR", tol
 
 
 def self_stress_basis(H: sp.spmatrix | NDArray[np.float64]) -> NDArray[np.float64]:

@@ -603,3 +603,17 @@ def test_property_local_basis_orthonormal_right_handed(n):
         e[np.argmin(np.abs(n))] = 1.0
         assert abs(B[1] @ e) < 1e-12  # t1 = unit(n x e) is orthogonal to the least-aligned axis
         np.testing.assert_allclose(B[2], np.cross(n, B[1]), atol=1e-15)
+
+
+def test_edge_cases_without_contacts_or_periodic_directions():
+    x = np.array([[0.5, 0.5], [1.5, 0.5]])
+    # a cell exported with no periodic direction: a stress on it has no strain DOF to act on
+    boxed = ContactNetwork(x, [0.5, 0.5], [[0, 1]], cell=PeriodicCell([0, 0], [3, 3], [False, False], stress=np.eye(2)))
+    assert equilibrium_matrix(boxed).shape == (4, 1)
+    np.testing.assert_array_equal(load_vector(boxed), 0.0)
+    free = ContactNetwork(x, [0.5, 0.5])
+    assert equilibrium_matrix(free, True).shape == (6, 0)
+    assert delassus(free).shape == (0, 0)
+    assert relative_velocity(free, np.zeros((2, 2))).shape == (0, 2)
+    empty_cell = ContactNetwork(x, [0.5, 0.5], cell=PeriodicCell([0, 0], [3, 3], [True, True]))
+    np.testing.assert_array_equal(cell_stress(empty_cell, np.zeros((0, 2))), np.zeros((2, 2)))

@@ -165,11 +165,14 @@ def test_spqr_and_dense_svd_agree_on_equilibrium_matrices(friction):
 
 
 def test_numerical_rank_edge_cases():
-    assert numerical_rank(sp.csr_matrix((0, 5)))[0] == 0
+    assert numerical_rank(sp.csr_matrix((0, 5))) == (0, "dense SVD", 0.0)
+    assert numerical_rank(sp.csr_matrix((5, 0)), "spqr") == (0, "SuiteSparseQR", 0.0)
     assert numerical_rank(np.zeros((3, 4)), "svd")[0] == 0
     assert numerical_rank(np.eye(4))[1] == "dense SVD"  # auto picks the SVD for small problems
     with pytest.raises(ValueError, match=r"numerical_rank: unknown method 'lu'; expected 'auto', 'svd' or 'spqr'"):
         numerical_rank(np.eye(2), "lu")
+    with pytest.raises(ValueError, match=r"unknown method .lu."):
+        numerical_rank(np.zeros((0, 2)), "lu")
 
 
 @needs_spqr
