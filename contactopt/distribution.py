@@ -418,6 +418,8 @@ class FitResult:
     message : str
     derived : dict
         Quantities computed from the parameters (e.g. Eq. 4's k, Eq. 5's check).
+    derived_stderr : dict
+        Their bootstrap standard deviations.
     """
 
     model: str
@@ -434,6 +436,7 @@ class FitResult:
     defined: bool
     message: str = ""
     derived: dict[str, float] = field(default_factory=dict)
+    derived_stderr: dict[str, float] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> float:
         return self.params[key]
@@ -462,6 +465,7 @@ class FitResult:
             "n_used": self.n_used, "n_boot": self.n_boot, "seed": self.seed,
             "log_likelihood": self.log_likelihood, "aic": self.aic, "n_params": self.n_params,
             "defined": self.defined, "message": self.message, "derived": self.derived,
+            "derived_stderr": self.derived_stderr,
         }
 
 
@@ -510,6 +514,9 @@ def _bootstrap(
                     2.0 * n_params - 2.0 * loglik, n_params, True, msg)
     if derive is not None:
         res.derived = derive(params)
+        boot = [derive({k: samples[k][b] for k in params}) for b in range(n_ok)]
+        res.derived_stderr = {k: float(np.std([d[k] for d in boot], ddof=1)) if n_ok > 1 else float("nan")
+                              for k in res.derived}
     return res
 
 
@@ -700,7 +707,7 @@ def fit_two_branch(
     [-10, 10], beta in [1e-3, 100]. ``k`` is the amplitude matching
     :func:`histogram` (``k' n_range/n``); ``derived`` holds Eq. 4's k (on
     [0, inf)), and the Eq. 5 check ``beta^2`` against ``(1-alpha)(2-alpha)``
-    (their bootstrap spread follows from ``stderr``).
+    with their bootstrap spreads in ``derived_stderr``.
     """
     xs = _check_x(x)
     _check_args(x_min, n_boot)

@@ -385,23 +385,33 @@ def plot_distribution(
     return ax
 
 
-def plot_shear_contribution(curve: ShearCurve, ax: Axes | None = None, fabric: bool = True,
+def plot_shear_contribution(curve: ShearCurve, ax: Axes | None = None, fabric: bool = True, pressure: bool = True,
                             title: str | None = None) -> Axes:
-    """Contribution of the forces below xi to q/p (and p) versus xi (Fig. 9)."""
+    """Contribution of the forces below xi to q/p versus xi (Fig. 9).
+
+    The signed ``q(xi)/p`` (and, with ``fabric``, the fabric's
+    ``q_phi(xi)/p_phi``) on the left axis; with ``pressure``, ``p(xi)/p`` on a
+    right-hand twin axis from 0 to 1, so that the small shear contributions
+    stay readable. Returns the left axes.
+    """
     ax = new_axes() if ax is None else ax
-    ax.plot(curve.xi, curve.q_below, "-", lw=1.8, color="C0", label="q(ξ) / p")
-    ax.plot(curve.xi, curve.p_below, "--", lw=1.2, color="C1", label="p(ξ) / p")
+    handles = ax.plot(curve.xi, curve.q_below, "-", lw=1.8, color="C0", label="q(ξ) / p  (left)")
     if fabric:
-        ax.plot(curve.xi, curve.fabric_below, ":", lw=1.4, color="C2", label="fabric q_φ(ξ) / p_φ")
+        handles += ax.plot(curve.xi, curve.fabric_below, ":", lw=1.6, color="C2", label="fabric q_φ(ξ) / p_φ  (left)")
     if np.isfinite(curve.q_over_p):
         ax.axhline(curve.q_over_p, color="C0", lw=0.7, alpha=0.6)
     ax.axhline(0.0, color="0.5", lw=0.6)
     ax.axvline(1.0, color="0.7", lw=0.8)
     ax.set_xlabel("ξ / ⟨N⟩  (forces N < ξ counted)")
-    ax.set_ylabel("contribution / total p")
+    ax.set_ylabel("q(ξ) / p  (signed)")
     ax.set_xlim(0, float(curve.xi[-1]))
-    ax.legend(fontsize=8, loc="best")
-    ttl = title if title is not None else f"forces below ξ: total q/p = {curve.q_over_p:.3g}"
+    if pressure:
+        right = ax.twinx()
+        handles += right.plot(curve.xi, curve.p_below, "--", lw=1.2, color="C1", label="p(ξ) / p  (right)")
+        right.set_ylim(0, 1.05)
+        right.set_ylabel("p(ξ) / p")
+    ax.legend(handles=handles, fontsize=8, loc="upper left")
+    ttl = title if title is not None else f"contribution of the forces below ξ; total q/p = {curve.q_over_p:.3g}"
     if curve.message:
         ttl += "\n(" + curve.message.split(":")[0] + ")"
     ax.set_title(ttl, fontsize=10)

@@ -67,6 +67,8 @@ def test_eq3_form_alpha_03_gives_back_alpha_and_eq5():
     joint = fit_two_branch(x, n_boot=100, seed=0)
     assert within(joint, "alpha", 0.3) and within(joint, "beta", beta)
     assert abs(joint.derived["eq5_relative_residual"]) < 0.05
+    # a sample on the Eq. 5 curve passes the check within its bootstrap spread
+    assert abs(joint.derived["eq5_relative_residual"]) < 3 * joint.derived_stderr["eq5_relative_residual"]
     assert joint.derived["k_eq4"] == pytest.approx(two_branch_k(joint["alpha"], joint["beta"]))
 
 

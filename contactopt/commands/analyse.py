@@ -28,7 +28,8 @@ JSON keys
     ``exponential_tail`` (Eq. 1, ``beta``), ``power_law`` (``alpha`` below 1),
     ``mueth`` (Eq. 2: ``a``, ``b``, ``beta``), ``two_branch`` (Eqs. 3-4:
     ``alpha``, ``beta``, ``k``; ``derived``: ``k_eq4``, ``eq5_beta_squared``,
-    ``eq5_rhs``, ``eq5_relative_residual``, ``eq5_beta``), ``exponential``;
+    ``eq5_rhs``, ``eq5_relative_residual``, ``eq5_beta``, with bootstrap
+    spreads in ``derived_stderr``), ``exponential``;
     each with ``params``, ``stderr`` (seeded bootstrap), ``ci``,
     ``fit_range``, ``n_used``, ``n_boot``, ``seed``, ``log_likelihood``,
     ``aic``, ``n_params``, ``defined``, ``message``.
@@ -265,8 +266,9 @@ def format_report(rep: dict[str, Any]) -> str:
     if tb["defined"]:
         d = tb["derived"]
         row("Eq. 4 k (fit / formula)", f"{_num(tb['params']['k'])} / {_num(d['k_eq4'])}")
+        de = tb["derived_stderr"].get("eq5_relative_residual")
         row("Eq. 5 beta^2 vs (1-alpha)(2-alpha)", f"{_num(d['eq5_beta_squared'])} vs {_num(d['eq5_rhs'])} "
-            f"({_num(100 * d['eq5_relative_residual'], '.2g')} %)")
+            f"({_num(100 * d['eq5_relative_residual'], '.2g')} ± {_num(None if de is None else 100 * de, '.2g')} %)")
     for name in ("exponential_tail", "power_law", "mueth", "two_branch"):
         if f[name]["message"]:
             row(f"  note ({name})", f[name]["message"])
