@@ -1,0 +1,91 @@
+"""The stopping rule for "static equilibrium" of an MD packing.
+
+Two measures, both dimensionless:
+
+* ``ke_ratio = E_k / E_el``: kinetic energy over the elastic energy stored in
+  the contacts (the same ratio per particle). ``E_k`` (translation and
+  rotation) counts the particles with at least ``MIN_CONTACTS`` = 2 touching
+  contacts: a rattler, free in its cage or sliding along a frictionless wall,
+  keeps moving for a long time (and spinning for ever) without changing any
+  contact force; it counts again as soon as it is held by two contacts;
+* ``residual = max_b max(|F_b|, |tau_b| / R_b) / <N>``: the largest
+  per-particle force-balance residual (net force, torque over radius; for a
+  loaded wall its net force along its normal) relative to the mean normal
+  force of the touching contacts.
+
+The state counts as static when ``ke_ratio <= ke_tol`` and
+``residual <= force_tol``; :class:`StaticCheck` says which of the two held.
+Defaults (``STATIC_KE_TOL``, ``STATIC_FORCE_TOL``) are pinned here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .forces import elastic_energy
+from .state import WALL_KINDS, MDState
+
+__all__ = ["StaticCheck", "static_check", "STATIC_KE_TOL", "STATIC_FORCE_TOL"]
+
+MIN_CONTACTS = 2
+"""Particles with fewer touching contacts are left out of ``E_k``."""
+STATIC_KE_TOL = 1e-6
+"""Default bound on ``E_k / E_el``."""
+STATIC_FORCE_TOL = 1e-3
+"""Default bound on the per-particle residual relative to ``<N>``."""
+
+
+@dataclass(frozen=True)
+class StaticCheck:
+    """Result of :func:`static_check`.
+
+    Attributes
+    ----------
+    ke_ratio, residual, mean_force : float
+    ke_met, force_met : bool
+        Whether each criterion held.
+    ke_tol, force_tol : float
+    """
+
+    ke_ratio: float
+    residual: float
+    mean_force: float
+    ke_met: bool
+    force_met: bool
+    ke_tol: float
+    force_tol: float
+
+    @property
+    def met(self) -> bool:
+        """Both criteria held."""
+        return self.ke_met and self.force_met
+
+    def describe(self) -> str:
+        """One line naming the values, the thresholds and which were met."""
+        return (f"E_k/E_el = {self.ke_ratio:.3g} ({'met' if self.ke_met else 'not met'}, tol {self.ke_tol:g}); "
+                f"max residual/<N> = {self.residual:.3g} ({'met' if self.force_met else 'not met'}, "
+                f"tol {self.force_tol:g})")
+
+
+def static_check(state: MDState, ke_tol: float = STATIC_KE_TOL, force_tol: float = STATIC_FORCE_TOL) -> StaticCheck:
+    """Evaluate the stopping rule of the module docstring on the last force evaluation of ``state``."""
+    e_el = elastic_energy(state)
+    z = np.bincount(state.pairs[state.overlap > 0].ravel(), minlength=state.n)
+    z += np.bincount(state.wall_pairs[state.wall_overlap > 0, 1], minlength=state.n)
+    held = z >= MIN_CONTACTS
+    e_k = float(0.5 * np.sum(state.mass[held, None] * state.v[held] ** 2)
+                + 0.5 * np.sum(state.inertia[held, None] * state.w[held] ** 2))
+    ke_ratio = e_k / e_el if e_el > 0 else np.inf
+    fn = np.concatenate([state.fn[state.overlap > 0], state.wall_fn[state.wall_overlap > 0]])
+    mean_n = float(np.mean(fn)) if fn.size else 0.0
+    res_f = np.sqrt(np.sum(state.force**2, axis=1))
+    res_t = np.sqrt(np.sum(state.torque**2, axis=1)) / state.radius
+    worst = float(np.max(np.maximum(res_f, res_t), initial=0.0))
+    ld = state.wall_kind == WALL_KINDS.index("loaded")
+    if np.any(ld):
+        worst = max(worst, float(np.max(np.abs(state.wall_load[ld] + state.wall_force[ld]))))
+    residual = worst / mean_n if mean_n > 0 else np.inf
+    return StaticCheck(float(ke_ratio), float(residual), mean_n, bool(ke_ratio <= ke_tol),
+                       bool(residual <= force_tol), ke_tol, force_tol)

@@ -1,0 +1,585 @@
+"""Particle--particle force loop: a numpy path and an optional numba kernel.
+
+Both compute, for every candidate pair ``(i, j)`` of the Verlet list, the
+minimum-image geometry, the contact law of :mod:`contactopt.md.contact_law`
+and the tangential history update, and accumulate forces and torques on the
+particles. They give the same results up to round-off (the summation order
+differs); ``tests/test_md_kernels.py`` holds them together.
+
+Minimum image (box lengths ``L``, periodic flags ``p``): with Lees--Edwards
+(flow along axis 0, gradient along axis 1, image offset ``s`` and image
+velocity ``V = gamma_dot L_1``), ``k = round(dx_1 / L_1)``, ``dx_0 -= k s``,
+``dx_1 -= k L_1``, ``du_0 -= k V``; then ``dx_a -= L_a round(dx_a / L_a)`` in
+the other periodic directions.
+
+Lever arms: ``l_i = (R_i - delta/2) n``, ``l_j = -(R_j - delta/2) n`` (contact
+point dividing the overlap equally); ``u = v_j + w_j x l_j - v_i - w_i x l_i``;
+torques ``l_j x f`` on j and ``l_i x (-f)`` on i.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .contact_law import P_DAMP, P_GT, P_KN, P_KT, P_MU, P_NORMAL, P_TANG, contact_forces
+
+__all__ = ["KERNELS", "pair_geometry", "pair_forces_numpy", "pair_forces_numba", "numba_available", "get_kernel",
+           "compiled", "use_numba"]
+
+KERNELS = ("auto", "numba", "numpy")
+
+
+def cross_w(w: NDArray[np.float64], arm: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``w x arm`` row by row: 2D ``w`` is (k, 1), 3D (k, 3)."""
+    if arm.shape[1] == 2:
+        return np.column_stack([-w[:, 0] * arm[:, 1], w[:, 0] * arm[:, 0]])
+    return np.cross(w, arm)
+
+
+def torque_of(arm: NDArray[np.float64], f: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Torque ``arm x f`` row by row, (k, 1) in 2D and (k, 3) in 3D."""
+    if arm.shape[1] == 2:
+        return (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0])[:, None]
+    return np.cross(arm, f)
+
+
+def pair_geometry(
+    x: NDArray[np.float64],
+    pi: NDArray[np.int64],
+    pj: NDArray[np.int64],
+    box_l: NDArray[np.float64],
+    periodic: NDArray[np.bool_],
+    le_offset: float,
+    le_velocity: float,
+    lees_edwards: bool,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Minimum-image separation ``x_j - x_i`` (k, d), image shift vector and image velocity.
+
+    Returns
+    -------
+    delta : (k, d)
+        ``x_j + shift - x_i``.
+    shift : (k, d)
+        The image displacement added to ``x_j``.
+    vshift : (k, d)
+        The image velocity added to ``v_j`` (Lees--Edwards only).
+    """
+    raw = x[pj] - x[pi]
+    delta = raw.copy()
+    vshift = np.zeros_like(delta)
+    if lees_edwards:
+        ky = np.round(delta[:, 1] / box_l[1])
+        delta[:, 0] -= ky * le_offset
+        delta[:, 1] -= ky * box_l[1]
+        vshift[:, 0] = -ky * le_velocity
+    for a in range(x.shape[1]):
+        if periodic[a] and not (lees_edwards and a == 1):
+            delta[:, a] -= box_l[a] * np.round(delta[:, a] / box_l[a])
+    return delta, delta - raw, vshift
+
+
+def pair_forces_numpy(
+    x: NDArray[np.float64],
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    pi: NDArray[np.int64],
+    pj: NDArray[np.int64],
+    xi: NDArray[np.float64],
+    params: NDArray[np.float64],
+    dt: float,
+    box_l: NDArray[np.float64],
+    periodic: NDArray[np.bool_],
+    le_offset: float,
+    le_velocity: float,
+    lees_edwards: bool,
+    force: NDArray[np.float64],
+    torque: NDArray[np.float64],
+    fn_out: NDArray[np.float64],
+    ft_out: NDArray[np.float64],
+    overlap_out: NDArray[np.float64],
+) -> None:
+    """Pair forces, numpy path; adds to ``force``/``torque``, fills the ``*_out`` arrays and updates ``xi``."""
+    if pi.size == 0:
+        return
+    delta, _, vshift = pair_geometry(x, pi, pj, box_l, periodic, le_offset, le_velocity, lees_edwards)
+    dist = np.sqrt(np.sum(delta * delta, axis=1))
+    ri, rj = radius[pi], radius[pj]
+    ov = ri + rj - dist
+    n = delta / dist[:, None]
+    l_i = (ri - 0.5 * ov)[:, None] * n
+    l_j = -(rj - 0.5 * ov)[:, None] * n
+    u = v[pj] + vshift + cross_w(w[pj], l_j) - v[pi] - cross_w(w[pi], l_i)
+    mi, mj = mass[pi], mass[pj]
+    m_eff = mi * mj / (mi + mj)
+    r_eff = ri * rj / (ri + rj)
+    f, fn, ft, xi_new = contact_forces(params, n, ov, u, m_eff, r_eff, xi, dt)
+    xi[:] = xi_new
+    fn_out[:] = fn
+    ft_out[:] = ft
+    overlap_out[:] = ov
+    n_p, d = x.shape
+    for a in range(d):
+        force[:, a] += np.bincount(pj, weights=f[:, a], minlength=n_p) - np.bincount(pi, weights=f[:, a], minlength=n_p)
+    tj = torque_of(l_j, f)
+    ti = torque_of(l_i, -f)
+    for a in range(torque.shape[1]):
+        torque[:, a] += np.bincount(pj, weights=tj[:, a], minlength=n_p) + np.bincount(pi, weights=ti[:, a], minlength=n_p)
+
+
+def _pair_forces_loop(
+    x: NDArray[np.float64],
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    pi: NDArray[np.int64],
+    pj: NDArray[np.int64],
+    xi: NDArray[np.float64],
+    params: NDArray[np.float64],
+    dt: float,
+    box_l: NDArray[np.float64],
+    periodic: NDArray[np.bool_],
+    le_offset: float,
+    le_velocity: float,
+    lees_edwards: bool,
+    force: NDArray[np.float64],
+    torque: NDArray[np.float64],
+    fn_out: NDArray[np.float64],
+    ft_out: NDArray[np.float64],
+    overlap_out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled by numba; the tests run it compiled
+    d = x.shape[1]
+    hertz = params[P_NORMAL] != 0.0
+    kn0 = params[P_KN]
+    damp = params[P_DAMP]
+    mu = params[P_MU]
+    tang = int(params[P_TANG])
+    ktr = params[P_KT]
+    gtr = params[P_GT]
+    dx = np.empty(3)
+    n = np.empty(3)
+    u = np.empty(3)
+    ut = np.empty(3)
+    xs = np.empty(3)
+    ft = np.empty(3)
+    li = np.empty(3)
+    lj = np.empty(3)
+    wi = np.zeros(3)
+    wj = np.zeros(3)
+    for a in range(pi.shape[0]):
+        i = pi[a]
+        j = pj[a]
+        du0 = 0.0
+        for k in range(d):
+            dx[k] = x[j, k] - x[i, k]
+        if lees_edwards:
+            ky = np.round(dx[1] / box_l[1])
+            dx[0] -= ky * le_offset
+            dx[1] -= ky * box_l[1]
+            du0 = -ky * le_velocity
+        for k in range(d):
+            if periodic[k] and not (lees_edwards and k == 1):
+                dx[k] -= box_l[k] * np.round(dx[k] / box_l[k])
+        dist2 = 0.0
+        for k in range(d):
+            dist2 += dx[k] * dx[k]
+        dist = math.sqrt(dist2)
+        ri = radius[i]
+        rj = radius[j]
+        ov = ri + rj - dist
+        overlap_out[a] = ov
+        if ov <= 0.0:
+            fn_out[a] = 0.0
+            for k in range(d):
+                ft_out[a, k] = 0.0
+                xi[a, k] = 0.0
+            continue
+        for k in range(d):
+            n[k] = dx[k] / dist
+        ai = ri - 0.5 * ov
+        aj = -(rj - 0.5 * ov)
+        for k in range(d):
+            li[k] = ai * n[k]
+            lj[k] = aj * n[k]
+        # relative velocity at the contact point
+        if d == 2:
+            u[0] = v[j, 0] + du0 + (-w[j, 0] * lj[1]) - v[i, 0] - (-w[i, 0] * li[1])
+            u[1] = v[j, 1] + w[j, 0] * lj[0] - v[i, 1] - w[i, 0] * li[0]
+        else:
+            for k in range(3):
+                wi[k] = w[i, k]
+                wj[k] = w[j, k]
+            u[0] = v[j, 0] + du0 + (wj[1] * lj[2] - wj[2] * lj[1]) - v[i, 0] - (wi[1] * li[2] - wi[2] * li[1])
+            u[1] = v[j, 1] + (wj[2] * lj[0] - wj[0] * lj[2]) - v[i, 1] - (wi[2] * li[0] - wi[0] * li[2])
+            u[2] = v[j, 2] + (wj[0] * lj[1] - wj[1] * lj[0]) - v[i, 2] - (wi[0] * li[1] - wi[1] * li[0])
+        un = 0.0
+        for k in range(d):
+            un += u[k] * n[k]
+        for k in range(d):
+            ut[k] = u[k] - un * n[k]
+        mi = mass[i]
+        mj = mass[j]
+        me = mi * mj / (mi + mj)
+        if not hertz:
+            kk = kn0
+            c = damp * math.sqrt(me * kk)
+            fn = kk * ov - c * un
+            kt = ktr * kk
+        else:
+            kk = 4.0 / 3.0 * kn0 * math.sqrt(ri * rj / (ri + rj))
+            sq = math.sqrt(ov)
+            c = damp * math.sqrt(me * kk) * math.sqrt(sq)
+            fn = kk * ov * sq - c * un
+            kt = ktr * 1.5 * kk * sq
+        cap = mu * max(fn, 0.0)
+        for k in range(d):
+            ft[k] = 0.0
+            xs[k] = 0.0
+        if tang == 1:
+            old2 = 0.0
+            xn = 0.0
+            for k in range(d):
+                old2 += xi[a, k] * xi[a, k]
+                xn += xi[a, k] * n[k]
+            new2 = 0.0
+            for k in range(d):
+                xs[k] = xi[a, k] - xn * n[k]
+                new2 += xs[k] * xs[k]
+            old_len = math.sqrt(old2)
+            new_len = math.sqrt(new2)
+            scale = old_len / new_len if new_len > 0.0 else 0.0
+            gt = gtr * c
+            mag2 = 0.0
+            for k in range(d):
+                xs[k] = xs[k] * scale + ut[k] * dt
+                ft[k] = -kt * xs[k] - gt * ut[k]
+                mag2 += ft[k] * ft[k]
+            mag = math.sqrt(mag2)
+            if mag > cap:
+                ratio = cap / mag
+                for k in range(d):
+                    ft[k] = ft[k] * ratio
+                    xs[k] = -(ft[k] + gt * ut[k]) / kt
+        elif tang == 2:
+            gt = gtr * 2.0 * math.sqrt(me * kn0)
+            ut2 = 0.0
+            for k in range(d):
+                ut2 += ut[k] * ut[k]
+            utl = math.sqrt(ut2)
+            if utl > 0.0:
+                mag = min(gt * utl, cap)
+                for k in range(d):
+                    ft[k] = -ut[k] * (mag / utl)
+        fn_out[a] = fn
+        for k in range(d):
+            ft_out[a, k] = ft[k]
+            xi[a, k] = xs[k]
+            fk = fn * n[k] + ft[k]
+            force[j, k] += fk
+            force[i, k] -= fk
+        if d == 2:
+            f0 = fn * n[0] + ft[0]
+            f1 = fn * n[1] + ft[1]
+            torque[j, 0] += lj[0] * f1 - lj[1] * f0
+            torque[i, 0] += li[0] * (-f1) - li[1] * (-f0)
+        else:
+            f0 = fn * n[0] + ft[0]
+            f1 = fn * n[1] + ft[1]
+            f2 = fn * n[2] + ft[2]
+            torque[j, 0] += lj[1] * f2 - lj[2] * f1
+            torque[j, 1] += lj[2] * f0 - lj[0] * f2
+            torque[j, 2] += lj[0] * f1 - lj[1] * f0
+            torque[i, 0] -= li[1] * f2 - li[2] * f1
+            torque[i, 1] -= li[2] * f0 - li[0] * f2
+            torque[i, 2] -= li[0] * f1 - li[1] * f0
+
+
+def _wall_forces_loop(
+    x: NDArray[np.float64],
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    wk: NDArray[np.int64],
+    wj: NDArray[np.int64],
+    xi: NDArray[np.float64],
+    params: NDArray[np.float64],
+    dt: float,
+    wall_normal: NDArray[np.float64],
+    wall_point: NDArray[np.float64],
+    wall_v: NDArray[np.float64],
+    cyl_point: NDArray[np.float64],
+    cyl_axis: NDArray[np.float64],
+    cyl_radius: float,
+    force: NDArray[np.float64],
+    torque: NDArray[np.float64],
+    wall_force: NDArray[np.float64],
+    fn_out: NDArray[np.float64],
+    ft_out: NDArray[np.float64],
+    overlap_out: NDArray[np.float64],
+    nrm_out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled by numba
+    d = x.shape[1]
+    n_w = wall_normal.shape[0]
+    hertz = params[P_NORMAL] != 0.0
+    kn0 = params[P_KN]
+    damp = params[P_DAMP]
+    mu = params[P_MU]
+    tang = int(params[P_TANG])
+    ktr = params[P_KT]
+    gtr = params[P_GT]
+    n = np.zeros(3)
+    u = np.zeros(3)
+    ut = np.zeros(3)
+    xs = np.zeros(3)
+    ft = np.zeros(3)
+    lj = np.zeros(3)
+    f = np.zeros(3)
+    for k in range(n_w):
+        wall_force[k] = 0.0
+    for a in range(wk.shape[0]):
+        kw = wk[a]
+        j = wj[a]
+        rj = radius[j]
+        vw0 = 0.0
+        vw1 = 0.0
+        vw2 = 0.0
+        if kw < n_w:
+            dist = 0.0
+            for k in range(d):
+                n[k] = wall_normal[kw, k]
+                dist += (x[j, k] - wall_point[kw, k]) * n[k]
+            ov = rj - dist
+            vw0 = wall_v[kw] * n[0]
+            vw1 = wall_v[kw] * n[1]
+            if d == 3:
+                vw2 = wall_v[kw] * n[2]
+        else:
+            along = 0.0
+            for k in range(3):
+                along += (x[j, k] - cyl_point[k]) * cyl_axis[k]
+            rho2 = 0.0
+            for k in range(3):
+                n[k] = x[j, k] - cyl_point[k] - along * cyl_axis[k]
+                rho2 += n[k] * n[k]
+            rho = math.sqrt(rho2)
+            for k in range(3):
+                n[k] = -n[k] / rho
+            ov = rj - (cyl_radius - rho)
+        overlap_out[a] = ov
+        for k in range(d):
+            nrm_out[a, k] = n[k]
+        if ov <= 0.0:
+            fn_out[a] = 0.0
+            for k in range(d):
+                ft_out[a, k] = 0.0
+                xi[a, k] = 0.0
+            continue
+        aj = -(rj - 0.5 * ov)
+        for k in range(d):
+            lj[k] = aj * n[k]
+        if d == 2:
+            u[0] = v[j, 0] + (-w[j, 0] * lj[1]) - vw0
+            u[1] = v[j, 1] + w[j, 0] * lj[0] - vw1
+        else:
+            u[0] = v[j, 0] + (w[j, 1] * lj[2] - w[j, 2] * lj[1]) - vw0
+            u[1] = v[j, 1] + (w[j, 2] * lj[0] - w[j, 0] * lj[2]) - vw1
+            u[2] = v[j, 2] + (w[j, 0] * lj[1] - w[j, 1] * lj[0]) - vw2
+        un = 0.0
+        for k in range(d):
+            un += u[k] * n[k]
+        for k in range(d):
+            ut[k] = u[k] - un * n[k]
+        me = mass[j]
+        if not hertz:
+            kk = kn0
+            c = damp * math.sqrt(me * kk)
+            fnv = kk * ov - c * un
+            kt = ktr * kk
+        else:
+            kk = 4.0 / 3.0 * kn0 * math.sqrt(rj)
+            sq = math.sqrt(ov)
+            c = damp * math.sqrt(me * kk) * math.sqrt(sq)
+            fnv = kk * ov * sq - c * un
+            kt = ktr * 1.5 * kk * sq
+        cap = mu * max(fnv, 0.0)
+        for k in range(d):
+            ft[k] = 0.0
+            xs[k] = 0.0
+        if tang == 1:
+            old2 = 0.0
+            xn = 0.0
+            for k in range(d):
+                old2 += xi[a, k] * xi[a, k]
+                xn += xi[a, k] * n[k]
+            new2 = 0.0
+            for k in range(d):
+                xs[k] = xi[a, k] - xn * n[k]
+                new2 += xs[k] * xs[k]
+            old_len = math.sqrt(old2)
+            new_len = math.sqrt(new2)
+            scale = old_len / new_len if new_len > 0.0 else 0.0
+            gt = gtr * c
+            mag2 = 0.0
+            for k in range(d):
+                xs[k] = xs[k] * scale + ut[k] * dt
+                ft[k] = -kt * xs[k] - gt * ut[k]
+                mag2 += ft[k] * ft[k]
+            mag = math.sqrt(mag2)
+            if mag > cap:
+                ratio = cap / mag
+                for k in range(d):
+                    ft[k] = ft[k] * ratio
+                    xs[k] = -(ft[k] + gt * ut[k]) / kt
+        elif tang == 2:
+            gt = gtr * 2.0 * math.sqrt(me * kn0)
+            ut2 = 0.0
+            for k in range(d):
+                ut2 += ut[k] * ut[k]
+            utl = math.sqrt(ut2)
+            if utl > 0.0:
+                mag = min(gt * utl, cap)
+                for k in range(d):
+                    ft[k] = -ut[k] * (mag / utl)
+        fn_out[a] = fnv
+        fw = 0.0
+        for k in range(d):
+            ft_out[a, k] = ft[k]
+            xi[a, k] = xs[k]
+            f[k] = fnv * n[k] + ft[k]
+            force[j, k] += f[k]
+        if kw < n_w:
+            for k in range(d):
+                fw -= f[k] * wall_normal[kw, k]
+            wall_force[kw] += fw
+        if d == 2:
+            torque[j, 0] += lj[0] * f[1] - lj[1] * f[0]
+        else:
+            torque[j, 0] += lj[1] * f[2] - lj[2] * f[1]
+            torque[j, 1] += lj[2] * f[0] - lj[0] * f[2]
+            torque[j, 2] += lj[0] * f[1] - lj[1] * f[0]
+
+
+def _drift_loop(
+    x: NDArray[np.float64],
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    force: NDArray[np.float64],
+    torque: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    inertia: NDArray[np.float64],
+    dt: float,
+    x_ref: NDArray[np.float64],
+) -> float:  # pragma: no cover - compiled by numba
+    """Half kick and drift of velocity Verlet; returns the largest squared displacement since ``x_ref``."""
+    h = 0.5 * dt
+    d = x.shape[1]
+    nr = w.shape[1]
+    worst = 0.0
+    for i in range(x.shape[0]):
+        s = 0.0
+        for k in range(d):
+            v[i, k] += h * force[i, k] / mass[i]
+            x[i, k] += dt * v[i, k]
+            e = x[i, k] - x_ref[i, k]
+            s += e * e
+        for k in range(nr):
+            w[i, k] += h * torque[i, k] / inertia[i]
+        if s > worst:
+            worst = s
+    return worst
+
+
+def _kick_loop(
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    force: NDArray[np.float64],
+    torque: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    inertia: NDArray[np.float64],
+    dt: float,
+) -> None:  # pragma: no cover - compiled by numba
+    """Second half kick of velocity Verlet."""
+    h = 0.5 * dt
+    for i in range(v.shape[0]):
+        for k in range(v.shape[1]):
+            v[i, k] += h * force[i, k] / mass[i]
+        for k in range(w.shape[1]):
+            w[i, k] += h * torque[i, k] / inertia[i]
+
+
+def _gravity_loop(force: NDArray[np.float64], torque: NDArray[np.float64], mass: NDArray[np.float64],
+                  gravity: NDArray[np.float64]) -> None:  # pragma: no cover - compiled by numba
+    """Reset forces to ``m g`` and torques to zero."""
+    for i in range(force.shape[0]):
+        for k in range(force.shape[1]):
+            force[i, k] = mass[i] * gravity[k]
+        for k in range(torque.shape[1]):
+            torque[i, k] = 0.0
+
+
+_COMPILED: dict[str, Callable[..., Any]] = {}
+
+
+def numba_available() -> bool:
+    """True if numba can be imported."""
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+_LOOPS = {"pair": _pair_forces_loop, "wall": _wall_forces_loop, "drift": _drift_loop, "kick": _kick_loop,
+          "gravity": _gravity_loop}
+
+
+def compiled(name: str) -> Callable[..., Any]:
+    """The numba-compiled loop ``name`` (``"pair"``, ``"wall"``, ``"drift"``, ``"kick"``, ``"gravity"``).
+
+    Compiled on first use with ``numba.njit(cache=True)`` and no fastmath, so
+    the arithmetic is that of the numpy path up to summation order.
+    """
+    fn = _COMPILED.get(name)
+    if fn is None:
+        import numba
+
+        fn = numba.njit(cache=True, nogil=True)(_LOOPS[name])
+        _COMPILED[name] = fn
+    return fn
+
+
+def pair_forces_numba(*args: Any) -> None:
+    """Pair forces, compiled loop (same signature as :func:`pair_forces_numpy`)."""
+    compiled("pair")(*args)
+
+
+_USE_NUMBA: dict[str, bool] = {}
+
+
+def use_numba(name: str) -> bool:
+    """Whether kernel name ``name`` selects the compiled loops."""
+    hit = _USE_NUMBA.get(name)
+    if hit is None:
+        hit = _USE_NUMBA[name] = get_kernel(name) is pair_forces_numba
+    return hit
+
+
+def get_kernel(name: str) -> Callable[..., None]:
+    """The pair-force function for ``kernel`` name ``"auto"``, ``"numba"`` or ``"numpy"``."""
+    from ..errors import OptionError
+
+    if name not in KERNELS:
+        raise OptionError(f"kernel: unknown kernel {name!r}; expected one of {KERNELS}")
+    if name == "numpy" or (name == "auto" and not numba_available()):
+        return pair_forces_numpy
+    if name == "numba" and not numba_available():
+        raise OptionError("kernel: 'numba' was asked for but numba is not installed; use 'numpy' or 'auto'")
+    return pair_forces_numba

@@ -1,0 +1,536 @@
+"""The paper's MD protocols, seeded and restartable, with their defaults pinned here.
+
+Every protocol is a frozen dataclass whose field defaults are the pinned
+values (DESIGN.md section 6 lists what the paper leaves open); its docstring
+says where each comes from. :func:`generate` runs one from a seed, or resumes
+it from a checkpoint, and returns a :class:`ProtocolResult` with the final
+:class:`contactopt.ContactNetwork` (forces, boundary kinds and loads), the
+stopping-rule check and the networks recorded along the way.
+
+Units are SI; in 2D masses and forces are per unit thickness (density in
+kg/m^2, pressure and stiffness in N/m). Scales shared by all protocols:
+
+* stiffness ``k_n = kappa * p * d^(d-2)`` with ``kappa = STIFFNESS_LEVEL`` =
+  1000 (``d`` the mean diameter in 3D), so that overlaps are about
+  ``d / kappa``, stiff enough for the forces to be those of nearly rigid grains;
+* wall speeds from an inertial number ``I = eps_dot d sqrt(rho / p)``: the
+  compression speed is ``V = I L / (d sqrt(rho / p))`` with ``L`` the box
+  length along the motion;
+* a loaded wall has the mass of ``sqrt(n)`` mean particles and the drag
+  ``load / V``, so that in the loose phase it approaches at most at the
+  compression speed; drag vanishes at rest;
+* the initial state is a lattice (hexagonal in 2D, cubic in 3D) of pitch
+  ``2 R_max (1 + LATTICE_GAP)`` with the radii drawn uniformly and assigned at
+  random (seeded), at rest;
+* static equilibrium by :func:`contactopt.md.equilibrium.static_check` with
+  the thresholds ``ke_tol``, ``force_tol`` of the protocol.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from ..errors import OptionError
+from ..network import ContactNetwork
+from ..structure import coordination, force_carrying
+from .boundaries import CylinderWall, PlaneWall, set_wall, wall_index
+from .contact_law import ContactLaw
+from .equilibrium import STATIC_FORCE_TOL, STATIC_KE_TOL, StaticCheck, static_check
+from .export import LE_EXPORT_TOL, to_network
+from .simulation import Progress, new_state, run
+from .state import MDState, load_checkpoint
+
+__all__ = [
+    "BiaxialCompression",
+    "UniaxialCompression",
+    "BiaxialShear",
+    "SimpleShear",
+    "SHEAR_SYSTEMS",
+    "ProtocolResult",
+    "generate",
+    "PROTOCOLS",
+]
+
+STIFFNESS_LEVEL = 1000.0
+"""``kappa``: normal stiffness over the pressure scale (module docstring)."""
+LATTICE_GAP = 0.02
+"""Relative gap between neighbouring sites of the initial lattice."""
+COMPRESSION_INERTIAL = 1e-2
+"""Inertial number of the compression (sets the wall speed)."""
+STATIC_CHECK_EVERY = 200
+"""Steps between two evaluations of the stopping rule."""
+
+
+@dataclass(frozen=True)
+class _Phase:
+    name: str
+    max_steps: int
+    enter: Callable[[MDState], None]
+    until: Callable[[MDState], bool] | None = None
+    check_every: int = STATIC_CHECK_EVERY
+    block: int = 0
+    after_block: Callable[[MDState], None] | None = None
+
+
+@dataclass
+class ProtocolResult:
+    """Outcome of :func:`generate`.
+
+    Attributes
+    ----------
+    network : ContactNetwork
+        Final packing with its MD forces and boundary kinds/loads.
+    state : MDState
+    status : str
+        ``"static"`` (stopping rule met), ``"max_steps"`` (a phase ran out of
+        steps; the check says what was reached), ``"stopped"`` or ``"interrupted"``.
+    check : StaticCheck
+    records : list of ContactNetwork
+        Networks recorded along the way (shear protocols; ``record_every``).
+    """
+
+    network: ContactNetwork
+    state: MDState
+    status: str
+    check: StaticCheck
+    records: list[ContactNetwork] = field(default_factory=list)
+
+
+def _lattice(n: int, d: int, pitch: float, shape: Sequence[int], inside: Callable[[np.ndarray], np.ndarray] | None,
+             rng: np.random.Generator) -> np.ndarray:
+    if d == 2:
+        nx, ny = shape
+        ii, jj = np.meshgrid(np.arange(nx), np.arange(ny), indexing="xy")
+        pts = np.column_stack([(ii + 0.5 * (jj % 2)).ravel() * pitch, jj.ravel() * pitch * math.sqrt(3) / 2])
+    else:
+        grids = np.meshgrid(*[np.arange(s) for s in shape], indexing="ij")
+        pts = np.column_stack([g.ravel() for g in grids]).astype(float) * pitch
+    if inside is not None:
+        pts = pts[inside(pts)]
+    if pts.shape[0] < n:
+        raise OptionError(f"lattice: only {pts.shape[0]} sites for {n} particles")
+    pts = pts[np.lexsort(pts.T[::-1])][:n] if d == 3 else pts[:n]
+    jitter = 1e-3 * pitch * rng.uniform(-1.0, 1.0, pts.shape)
+    return pts + jitter
+
+
+def _mean_diameter(r_min: float, r_max: float) -> float:
+    return r_min + r_max
+
+
+@dataclass(frozen=True)
+class BiaxialCompression:
+    """2D biaxial compression (paper Sec. II, Figs. 1-2).
+
+    4000 disks with radii uniform in [3.7, 7.5] mm, mu_pp = 0.4, mu_pw = 0,
+    e_n = 0.2, no gravity, in a rectangular box (paper). Pinned here: walls
+    ``x-`` and ``y-`` fixed, ``y+`` loaded by the constant force ``p W0`` (W0 the
+    initial width), ``x+`` driven inwards at the speed of inertial number
+    ``inertial``; the compression stops when the stress on ``x+`` reaches that
+    on ``y+`` (``|F_x+| / H >= |F_y+| / W``), then ``x+`` is held fixed and the
+    packing relaxes until the stopping rule holds. Exported: ``y+`` loaded,
+    ``x+`` as loaded by its final reaction (``hold_as_loaded``), the others fixed.
+    Pressure ``p = 1000`` N/m, density 2600 kg/m^2, linear law with
+    ``k_n = kappa p``; aspect ratio H0/W0 = 1 of the initial lattice.
+    """
+
+    n: int = 4000
+    r_min: float = 3.7e-3
+    r_max: float = 7.5e-3
+    density: float = 2600.0
+    mu_pp: float = 0.4
+    mu_pw: float = 0.0
+    e_n: float = 0.2
+    normal: str = "linear"
+    pressure: float = 1000.0
+    stiffness_level: float = STIFFNESS_LEVEL
+    inertial: float = COMPRESSION_INERTIAL
+    aspect: float = 1.0
+    ke_tol: float = STATIC_KE_TOL
+    force_tol: float = STATIC_FORCE_TOL
+    max_compress_steps: int = 400_000
+    max_relax_steps: int = 400_000
+    hold_as_loaded: tuple[str, ...] = ("x+",)
+
+    def laws(self) -> tuple[ContactLaw, ContactLaw]:
+        k_n = self.stiffness_level * self.pressure
+        return (ContactLaw(self.normal, k_n, self.e_n, self.mu_pp),
+                ContactLaw(self.normal, k_n, self.e_n, self.mu_pw, tangential="spring" if self.mu_pw else "none"))
+
+    def speed_scale(self, length: float) -> float:
+        d = _mean_diameter(self.r_min, self.r_max)
+        return self.inertial * length / (d * math.sqrt(self.density / self.pressure))
+
+    def initial_state(self, seed: int, kernel: str = "auto", integrator: str = "verlet") -> MDState:
+        rng = np.random.default_rng(seed)
+        radii = rng.uniform(self.r_min, self.r_max, self.n)
+        pitch = 2.0 * self.r_max * (1.0 + LATTICE_GAP)
+        nx = max(2, int(math.ceil(math.sqrt(self.n / (self.aspect * math.sqrt(3) / 2)))))
+        ny = int(math.ceil(self.n / nx))
+        x = _lattice(self.n, 2, pitch, (nx, ny), None, rng) + self.r_max * (1.0 + LATTICE_GAP)
+        w0 = (nx + 0.5) * pitch
+        h0 = float(x[:, 1].max()) + pitch / 2
+        load = self.pressure * w0
+        v = self.speed_scale(w0)
+        m_wall = math.sqrt(self.n) * float(np.mean(self.density * np.pi * radii**2))
+        walls = [
+            PlaneWall((0.0, 0.5 * h0), (1.0, 0.0), name="x-"),
+            PlaneWall((w0, 0.5 * h0), (-1.0, 0.0), kind="driven", velocity=v, name="x+"),
+            PlaneWall((0.5 * w0, 0.0), (0.0, 1.0), name="y-"),
+            PlaneWall((0.5 * w0, h0), (0.0, -1.0), kind="loaded", load=load, mass=m_wall, drag=load / v, name="y+"),
+        ]
+        law_pp, law_pw = self.laws()
+        return new_state(x, radii, law_pp=law_pp, law_pw=law_pw, density=self.density, box=((0.0, 0.0), (w0, h0)),
+                         walls=walls, kernel=kernel, integrator=integrator,
+                         meta={"protocol": "biaxial", "params": asdict(self), "seed": seed})
+
+    def phases(self) -> list[_Phase]:
+        def balanced(s: MDState) -> bool:
+            kx, ky = wall_index(s, "x+"), wall_index(s, "y+")
+            p = s.wall_points()
+            width = p[kx, 0] - p[wall_index(s, "x-"), 0]
+            height = p[ky, 1] - p[wall_index(s, "y-"), 1]
+            return bool(-s.wall_force[kx] / height >= s.wall_load[ky] / width)
+
+        return [
+            _Phase("compress", self.max_compress_steps, lambda s: None, balanced, 50),
+            _Phase("relax", self.max_relax_steps, lambda s: set_wall(s, "x+", "fixed"),
+                   lambda s: static_check(s, self.ke_tol, self.force_tol).met),
+        ]
+
+
+@dataclass(frozen=True)
+class UniaxialCompression:
+    """3D uniaxial compression in a cylinder (paper Figs. 3-5).
+
+    4000 spheres, mu = 0.4 (or 0.1), constant load on the upper lid (paper).
+    Pinned here (DESIGN.md section 6): cylinder 20 mean diameters wide, e_n =
+    0.2, wall friction 0, no gravity; radii uniform in [3.7, 7.5] mm as in 2D;
+    pressure on the lid 1e4 Pa, density 2600 kg/m^3, linear law with
+    ``k_n = kappa p d``; bottom ``z-`` fixed, lid ``z+`` loaded by ``p pi R_c^2``
+    and approaching at most at the speed of inertial number ``inertial``; one
+    phase, until the stopping rule holds.
+    """
+
+    n: int = 4000
+    mu: float = 0.4
+    r_min: float = 3.7e-3
+    r_max: float = 7.5e-3
+    density: float = 2600.0
+    mu_pw: float = 0.0
+    e_n: float = 0.2
+    normal: str = "linear"
+    pressure: float = 1.0e4
+    width_diameters: float = 20.0
+    stiffness_level: float = STIFFNESS_LEVEL
+    inertial: float = COMPRESSION_INERTIAL
+    ke_tol: float = STATIC_KE_TOL
+    force_tol: float = STATIC_FORCE_TOL
+    max_steps: int = 600_000
+    hold_as_loaded: tuple[str, ...] = ()
+
+    def laws(self) -> tuple[ContactLaw, ContactLaw]:
+        d = _mean_diameter(self.r_min, self.r_max)
+        k_n = self.stiffness_level * self.pressure * d
+        return (ContactLaw(self.normal, k_n, self.e_n, self.mu),
+                ContactLaw(self.normal, k_n, self.e_n, self.mu_pw, tangential="spring" if self.mu_pw else "none"))
+
+    def initial_state(self, seed: int, kernel: str = "auto", integrator: str = "verlet") -> MDState:
+        rng = np.random.default_rng(seed)
+        radii = rng.uniform(self.r_min, self.r_max, self.n)
+        d = _mean_diameter(self.r_min, self.r_max)
+        rc = 0.5 * self.width_diameters * d
+        pitch = 2.0 * self.r_max * (1.0 + LATTICE_GAP)
+        m = int(math.ceil(2 * rc / pitch)) + 1
+        reach = rc - self.r_max * (1.0 + LATTICE_GAP)
+
+        def inside(p: np.ndarray) -> np.ndarray:
+            return np.hypot(p[:, 0] - (m - 1) * pitch / 2, p[:, 1] - (m - 1) * pitch / 2) <= reach
+
+        per_layer = int(np.count_nonzero(inside(_lattice(m * m, 3, pitch, (m, m, 1), None, rng))))
+        layers = int(math.ceil(self.n / max(per_layer, 1)))
+        x = _lattice(self.n, 3, pitch, (m, m, layers), inside, rng)
+        x[:, :2] -= (m - 1) * pitch / 2
+        x[:, 2] += self.r_max * (1.0 + LATTICE_GAP)
+        h0 = float(x[:, 2].max()) + pitch / 2
+        load = self.pressure * math.pi * rc**2
+        v = self.inertial * h0 / (d * math.sqrt(self.density / self.pressure))
+        m_wall = math.sqrt(self.n) * float(np.mean(self.density * 4.0 / 3.0 * np.pi * radii**3))
+        walls = [
+            PlaneWall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), name="z-"),
+            PlaneWall((0.0, 0.0, h0), (0.0, 0.0, -1.0), kind="loaded", load=load, mass=m_wall, drag=load / v,
+                      name="z+"),
+        ]
+        law_pp, law_pw = self.laws()
+        return new_state(x, radii, law_pp=law_pp, law_pw=law_pw, density=self.density,
+                         box=((-rc, -rc, 0.0), (rc, rc, h0)), walls=walls,
+                         cylinder=CylinderWall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), rc), kernel=kernel,
+                         integrator=integrator, meta={"protocol": "uniaxial", "params": asdict(self), "seed": seed})
+
+    def phases(self) -> list[_Phase]:
+        return [_Phase("settle", self.max_steps, lambda s: None,
+                       lambda s: static_check(s, self.ke_tol, self.force_tol).met)]
+
+
+SHEAR_SYSTEMS = {"A": 4000.0, "B": 1000.0, "C": 250.0}
+"""Confining pressures [N/m] of the paper's systems A, B, C (same wall speed).
+
+Pinned so that the inertial number of the shear, ``I = eps_dot d sqrt(rho/p)``,
+doubles from A to B to C; the paper's force-carrying coordinations
+(2.4, 2.1, 1.6) are not calibrated here: the protocol records the z found
+(``meta["z_force_carrying"]`` of each recorded network)."""
+
+
+@dataclass(frozen=True)
+class BiaxialShear:
+    """2D biaxial shear by fast motion of a wall (paper Figs. 6-7, systems A/B/C).
+
+    3000 disks (paper), otherwise the material of :class:`BiaxialCompression`.
+    Pinned here: the packing is first prepared by :class:`BiaxialCompression`
+    at the confining pressure of the system (``SHEAR_SYSTEMS``), then ``x+``
+    is driven inwards at the strain rate ``strain_rate`` (the same for A, B,
+    C) while ``y+`` stays loaded, up to the strain ``max_strain``; a network is
+    recorded every ``record_every`` steps. The stiffness is that of system B
+    for all three (``k_n = kappa * 1000 N/m``): only the pressure differs.
+    """
+
+    system: str = "B"
+    n: int = 3000
+    strain_rate: float = 2.0
+    max_strain: float = 0.05
+    record_every: int = 2000
+    prepare: BiaxialCompression = field(default_factory=lambda: BiaxialCompression(n=3000, ke_tol=1e-4,
+                                                                                   force_tol=1e-2))
+    hold_as_loaded: tuple[str, ...] = ("x+",)
+
+    def __post_init__(self) -> None:
+        if self.system not in SHEAR_SYSTEMS:
+            raise OptionError(f"system: unknown shear system {self.system!r}; expected one of {list(SHEAR_SYSTEMS)}")
+
+    def _prep(self) -> BiaxialCompression:
+        p = SHEAR_SYSTEMS[self.system]
+        return replace(self.prepare, n=self.n, pressure=p, stiffness_level=STIFFNESS_LEVEL * 1000.0 / p)
+
+    def initial_state(self, seed: int, kernel: str = "auto", integrator: str = "verlet") -> MDState:
+        st = self._prep().initial_state(seed, kernel, integrator)
+        st.meta.update({"protocol": "shear", "system": self.system, "shear_params": asdict(self)})
+        return st
+
+    def phases(self) -> list[_Phase]:
+        prep = self._prep().phases()
+
+        def start(s: MDState) -> None:
+            p = s.wall_points()
+            width = p[wall_index(s, "x+"), 0] - p[wall_index(s, "x-"), 0]
+            s.meta["shear_width0"] = float(width)
+            set_wall(s, "x+", "driven", velocity=self.strain_rate * width)
+
+        def strained(s: MDState) -> bool:
+            p = s.wall_points()
+            width = p[wall_index(s, "x+"), 0] - p[wall_index(s, "x-"), 0]
+            return bool(1.0 - width / s.meta["shear_width0"] >= self.max_strain)
+
+        return prep + [_Phase("shear", 10**9, start, strained, 10)]
+
+
+@dataclass(frozen=True)
+class SimpleShear:
+    """2D simple shear with Lees--Edwards periodic boundaries (paper Fig. 9).
+
+    Pinned here: ``n`` disks of the 2D material (radii [3.7, 7.5] mm, mu =
+    0.4, e_n = 0.2) in a square periodic cell, compressed isotropically by
+    affine shrinking of the cell (strain rate ``compress_rate``, applied every
+    ``block`` steps) to the packing fraction ``phi``, then sheared at the rate
+    ``shear_rate`` with the initial linear profile. The time step is trimmed so
+    that the Lees--Edwards offset returns to a multiple of the cell length
+    every ``steps_per_period`` steps; networks are recorded there (strain
+    ``L_0 / L_1 = 1`` apart) up to ``periods`` of them.
+    """
+
+    n: int = 1000
+    r_min: float = 3.7e-3
+    r_max: float = 7.5e-3
+    density: float = 2600.0
+    mu: float = 0.4
+    e_n: float = 0.2
+    k_n: float = 1.0e6
+    phi: float = 0.84
+    compress_rate: float = 1.0
+    block: int = 20
+    shear_rate: float = 1.0
+    periods: int = 2
+    hold_as_loaded: tuple[str, ...] = ()
+
+    def initial_state(self, seed: int, kernel: str = "auto", integrator: str = "verlet") -> MDState:
+        rng = np.random.default_rng(seed)
+        radii = rng.uniform(self.r_min, self.r_max, self.n)
+        pitch = 2.0 * self.r_max * (1.0 + LATTICE_GAP)
+        nx = int(math.ceil(math.sqrt(self.n / (math.sqrt(3) / 2))))
+        ny = int(math.ceil(self.n / nx))
+        ny += ny % 2
+        x = _lattice(self.n, 2, pitch, (nx, ny), None, rng) + pitch / 4
+        box = ((0.0, 0.0), (nx * pitch, ny * pitch * math.sqrt(3) / 2))
+        law = ContactLaw("linear", self.k_n, self.e_n, self.mu)
+        return new_state(x, radii, law_pp=law, law_pw=law, density=self.density, box=box, periodic=(True, True),
+                         kernel=kernel, integrator=integrator,
+                         meta={"protocol": "simple_shear", "params": asdict(self), "seed": seed})
+
+    def phases(self) -> list[_Phase]:
+        area = float(np.pi * (self.r_max**3 - self.r_min**3) / (3 * (self.r_max - self.r_min)) * self.n)
+
+        def shrink(s: MDState) -> None:
+            f = 1.0 - self.compress_rate * s.dt * self.block
+            s.x[:] = s.box_lo + (s.x - s.box_lo) * f
+            s.box_hi[:] = s.box_lo + s.box_lengths * f
+
+        def dense(s: MDState) -> bool:
+            return bool(area / float(np.prod(s.box_lengths)) >= self.phi)
+
+        def start(s: MDState) -> None:
+            L = s.box_lengths
+            period = L[0] / (self.shear_rate * L[1])
+            steps = int(math.ceil(period / s.dt))
+            s.dt = period / steps
+            s.meta["steps_per_period"] = steps
+            s.shear_rate = self.shear_rate
+            s.le_offset = 0.0
+            s.v[:, 0] += self.shear_rate * (s.x[:, 1] - s.box_lo[1] - 0.5 * L[1])
+
+        def enough(s: MDState) -> bool:
+            return s.phase_step >= self.periods * int(s.meta["steps_per_period"])
+
+        return [_Phase("compress", 10**7, lambda s: None, dense, self.block, self.block, shrink),
+                _Phase("shear", 10**9, start, enough, 1)]
+
+
+PROTOCOLS: dict[str, type] = {"biaxial": BiaxialCompression, "uniaxial": UniaxialCompression,
+                              "shear": BiaxialShear, "simple_shear": SimpleShear}
+"""Protocol names of ``contactopt generate``."""
+
+Protocol = BiaxialCompression | UniaxialCompression | BiaxialShear | SimpleShear
+
+
+def _record(state: MDState, protocol: Protocol) -> ContactNetwork:
+    net = to_network(state, protocol.hold_as_loaded)
+    net.meta["z_force_carrying"] = coordination(net, force_carrying(net))["z"]
+    return net
+
+
+def _final(state: MDState, protocol: Protocol, records: list[ContactNetwork]) -> ContactNetwork:
+    """The network to return: the state's, or under Lees--Edwards the last one recorded at a whole offset."""
+    if state.lees_edwards:
+        if records:
+            return records[-1]
+        frac = state.le_offset / state.box_lengths[0]
+        if min(frac, 1.0 - frac) > LE_EXPORT_TOL:
+            return to_network(_without_shear(state), protocol.hold_as_loaded)
+    return _record(state, protocol)
+
+
+def _without_shear(state: MDState) -> MDState:
+    """A copy of ``state`` seen as a plain periodic packing (used before the first whole period)."""
+    from copy import deepcopy
+
+    st = deepcopy(state)
+    st.shear_rate = 0.0
+    st.le_offset = 0.0
+    return st
+
+
+def generate(
+    protocol: Protocol,
+    seed: int = 0,
+    *,
+    kernel: str = "auto",
+    integrator: str = "verlet",
+    checkpoint: str | os.PathLike[str] | None = None,
+    checkpoint_every: int = 0,
+    resume: bool = False,
+    callback: Callable[[Progress], None] | None = None,
+    progress_every: int = 1000,
+    snapshot_every: int = 0,
+    on_snapshot: Callable[[MDState], None] | None = None,
+    record: bool = True,
+) -> ProtocolResult:
+    """Run (or resume) an MD protocol and return its final network.
+
+    Parameters
+    ----------
+    protocol : BiaxialCompression, UniaxialCompression, BiaxialShear or SimpleShear
+        The protocol and its parameters (defaults pinned in this module).
+    seed : int
+        Seed of the initial radii, lattice jitter and assignment.
+    kernel, integrator
+        See :func:`contactopt.md.simulation.new_state`.
+    checkpoint, checkpoint_every
+        Checkpoint path, written every ``checkpoint_every`` steps, at the end
+        of every phase and on interrupt.
+    resume : bool
+        Continue from ``checkpoint`` (which must exist) instead of starting anew;
+        the continuation is bit-identical to an uninterrupted run.
+    callback, progress_every
+        Progress reports (:func:`contactopt.md.simulation.run`).
+    snapshot_every, on_snapshot
+        ``on_snapshot(state)`` every ``snapshot_every`` steps.
+    record : bool
+        Record networks during shear phases (every ``record_every`` steps of a
+        :class:`BiaxialShear`, every period of a :class:`SimpleShear`).
+    """
+    from .state import save_checkpoint
+
+    if resume:
+        if checkpoint is None or not os.path.exists(checkpoint):
+            raise OptionError(f"resume: checkpoint {checkpoint!r} does not exist")
+        state = load_checkpoint(checkpoint)
+    else:
+        state = protocol.initial_state(seed, kernel, integrator)
+    phases = protocol.phases()
+    names = [p.name for p in phases]
+    start = names.index(state.phase) if state.phase in names else 0
+    records: list[ContactNetwork] = []
+    status = "static"
+    for phase in phases[start:]:
+        if state.phase != phase.name:
+            state.phase = phase.name
+            state.phase_step = 0
+            phase.enter(state)
+        every = 0
+        if record and phase.name == "shear":
+            every = int(state.meta.get("steps_per_period", getattr(protocol, "record_every", 0)))
+
+        def snap(s: MDState, every: int = every) -> None:
+            if on_snapshot is not None and snapshot_every and s.step % snapshot_every == 0:
+                on_snapshot(s)
+            if every and s.phase_step % every == 0:
+                records.append(_record(s, protocol))
+
+        while True:
+            remaining = phase.max_steps - state.phase_step
+            if phase.block:
+                remaining = min(remaining, phase.block - state.phase_step % phase.block)
+            res = run(state, remaining, until=phase.until, check_every=phase.check_every, callback=callback,
+                      progress_every=progress_every, snapshot_every=1, on_snapshot=snap, checkpoint=checkpoint,
+                      checkpoint_every=checkpoint_every)
+            if res.status in ("stopped", "interrupted"):
+                return ProtocolResult(_final(state, protocol, records), state, res.status, static_check(state),
+                                      records)
+            if res.status == "until" or state.phase_step >= phase.max_steps:
+                if res.status != "until":
+                    status = "max_steps"
+                break
+            if phase.after_block is not None:
+                phase.after_block(state)
+        if checkpoint is not None:
+            save_checkpoint(state, checkpoint)
+    tol = (getattr(protocol, "ke_tol", STATIC_KE_TOL), getattr(protocol, "force_tol", STATIC_FORCE_TOL))
+    check = static_check(state, *tol)
+    net = _final(state, protocol, records)
+    if isinstance(protocol, (BiaxialShear, SimpleShear)):
+        status = "sheared"
+    net.meta["static_check"] = check.describe()
+    return ProtocolResult(net, state, status, check, records)
