@@ -178,16 +178,18 @@ def rattlers(
     return np.flatnonzero(~alive)
 
 
-def coordination(network: ContactNetwork, active: NDArray[np.bool_] | None = None) -> dict[str, float]:
+def coordination(
+    network: ContactNetwork, active: NDArray[np.bool_] | None = None, friction: bool | None = None
+) -> dict[str, float]:
     """Coordination numbers over particle--particle contacts (module docstring).
 
-    Returns keys ``z`` (all particles), ``z_nonrattler`` (rattlers excluded),
+    ``friction`` selects the rattler rule as in :func:`rattlers`. Returns keys ``z`` (all particles), ``z_nonrattler`` (rattlers excluded),
     ``n_contacts_pp``, ``n_contacts_wall``, ``n_rattlers``.
     """
     act = geometric_contacts(network) if active is None else active
     pp = ~network.is_wall_contact
     n_pp = int(np.sum(act & pp))
-    rat = rattlers(network, act)
+    rat = rattlers(network, act, friction)
     n_live = network.n_particles - rat.size
     # contacts between two non-rattlers
     alive = np.ones(network.n_particles, dtype=bool)
@@ -296,7 +298,7 @@ def structure(network: ContactNetwork, friction: bool = False, rank_method: str 
     dt = time.perf_counter() - t0
     coord_force = None
     if network.forces is not None:
-        coord_force = coordination(network, force_carrying(network))
+        coord_force = coordination(network, force_carrying(network), friction)
     return Structure(
         n_dof=dof_map(network, friction).n_dof,
         n_contacts=network.n_contacts,
@@ -306,6 +308,6 @@ def structure(network: ContactNetwork, friction: bool = False, rank_method: str 
         rank_tol=tol,
         rank_seconds=dt,
         rattlers=rattlers(network, friction=friction),
-        coordination=coordination(network),
+        coordination=coordination(network, friction=friction),
         coordination_force=coord_force,
     )

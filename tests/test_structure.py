@@ -236,3 +236,13 @@ def test_force_carrying_threshold():
     with_f = net.with_forces(r)
     s = structure(with_f)
     assert s.coordination_force["n_contacts_pp"] + s.coordination_force["n_contacts_wall"] == net.n_contacts - 3
+
+
+def test_structure_uses_one_rattler_rule():
+    # mu > 0 but a frictionless count: the report's rattlers and its coordination use the same z_min
+    net = fig8_network(nx=20, ny=15, removal=0.3, seed=1).replace(mu=0.4)
+    for friction in (False, True):
+        s = structure(net, friction)
+        assert s.coordination["n_rattlers"] == s.rattlers.size
+        assert s.rattlers.tolist() == rattlers(net, friction=friction).tolist()
+    assert structure(net, False).rattlers.size > structure(net, True).rattlers.size
