@@ -19,6 +19,21 @@ Problems with more than :data:`MAX_ENTRIES` entries in H or more than
 :data:`MAX_CONTACTS` contacts are refused by :func:`unsupported`, which points
 to ``transfer`` (sparse, iterative) and ``clarabel`` (sparse interior point).
 
+Check and fallback
+------------------
+scipy's re-implemented ``nnls`` (1.12 and later) can return a point that is
+not the NNLS minimiser, with a wrong ``rnorm`` and no warning (scipy issues
+#21140, #25389). It did here on ``library.hole_in_load_path()``, an
+infeasible, rank-deficient problem: residual 1.3799 against the optimum
+1.3765, KKT gradient component -0.068. So the backend checks the optimality
+conditions of the answer itself, ``g = H^T (H r + F) >= -KKT_TOL * s`` on every
+component and ``|r . g| <= KKT_TOL * s * ||r||_1`` (``s = max(1,
+||H^T F||_inf)``), and when they fail re-solves with
+``scipy.optimize.lsq_linear(method="bvls")`` (bounded-variable least squares,
+also an exact active-set method, about 50 times slower); ``info["fallback"]``
+records it. The objective is recomputed from ``r``, never taken from
+``rnorm``.
+
 Recover
 -------
 ``x`` are the reactions. scipy raises ``RuntimeError`` when the iteration cap
@@ -32,11 +47,12 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .problem import StaticProblem
 from .result import RawSolution, Status
 
-__all__ = ["OPTIONS", "MAX_ENTRIES", "MAX_CONTACTS", "unsupported", "solve"]
+__all__ = ["OPTIONS", "MAX_ENTRIES", "MAX_CONTACTS", "KKT_TOL", "unsupported", "solve", "kkt_ok"]
 
 OPTIONS: dict[str, str] = {}
 
@@ -45,6 +61,17 @@ MAX_ENTRIES = 4_000_000
 
 MAX_CONTACTS = 2_000
 """Largest number of contacts accepted (the active-set cost grows like n_c^3)."""
+
+KKT_TOL = 1e-9
+"""Relative tolerance of the optimality check (module docstring)."""
+
+
+def kkt_ok(A: NDArray[np.float64], b: NDArray[np.float64], x: NDArray[np.float64]) -> bool:
+    """Whether ``x`` satisfies the NNLS optimality conditions of ``min ||A x - b||, x >= 0``."""
+    g = A.T @ (A @ x - b)
+    s = max(1.0, float(np.abs(A.T @ b).max(initial=0.0)))
+    return bool(np.all(x >= 0) and g.min(initial=0.0) >= -KKT_TOL * s
+                and abs(float(x @ g)) <= KKT_TOL * s * max(1.0, float(np.abs(x).sum())))
 
 
 def unsupported(problem: StaticProblem, formulation: str, method: str) -> str | None:
@@ -71,21 +98,27 @@ def solve(
     options: dict[str, Any],
 ) -> RawSolution:
     """Solve the frictionless NNLS with ``scipy.optimize.nnls`` (module docstring)."""
-    from scipy.optimize import nnls
+    from scipy.optimize import lsq_linear, nnls
 
     A = problem.H.toarray()
     n = problem.n_contacts
     if A.shape[0] == 0:
         return RawSolution(np.zeros(n), Status.SOLVED, "scipy nnls: no equilibrium rows", 0, {})
     try:
-        x, rnorm = nnls(A, -problem.F, maxiter=max_iter)
+        x, _ = nnls(A, -problem.F, maxiter=max_iter)
     except RuntimeError as exc:
         return RawSolution(np.zeros(n), Status.MAX_ITER, f"scipy nnls: {exc}", int(max_iter or 0), {})
     r = np.asarray(x, dtype=float)
-    info: dict[str, Any] = {"objective": 0.5 * float(rnorm) ** 2}
+    info: dict[str, Any] = {"fallback": False}
+    if not kkt_ok(A, -problem.F, r):
+        res = lsq_linear(A, -problem.F, bounds=(0.0, np.inf), method="bvls", tol=1e-12)
+        r = np.maximum(np.asarray(res.x, dtype=float), 0.0)
+        info["fallback"] = True
+    info["objective"] = 0.5 * float(np.sum(problem.residual(r) ** 2))
     if callback is not None:
         try:
             callback({"iteration": 1, "residual": problem.equilibrium_residual(r), "r": r})
         except StopIteration:
             return RawSolution(r, Status.STOPPED, "stopped by callback", 1, info)
-    return RawSolution(r, Status.SOLVED, "scipy nnls: optimal", 1, info)
+    name = "lsq_linear(bvls) after nnls failed its optimality check" if info["fallback"] else "nnls"
+    return RawSolution(r, Status.SOLVED, f"scipy {name}: optimal", 1, info)

@@ -172,7 +172,7 @@ def solve(
         settings["rho"] = float(options["rho"])
     solver = osqp.OSQP()
     solver.setup(P, q, A, lo, hi, **settings)
-    res = solver.solve()
+    res = solver.solve(raise_error=False)
     status, name = _status(res.info.status_val)
     n = problem.n_contacts * problem.m
     n_dof = problem.n_dof
