@@ -240,7 +240,7 @@ def test_force_carrying_threshold():
 
 def test_structure_uses_one_rattler_rule():
     # mu > 0 but a frictionless count: the report's rattlers and its coordination use the same z_min
-    net = fig8_network(nx=20, ny=15, removal=0.3, seed=1).replace(mu=0.4)
+    net = fig8_network(nx=8, ny=6, removal=0.3, seed=1).replace(mu=0.4)
     for friction in (False, True):
         s = structure(net, friction)
         assert s.coordination["n_rattlers"] == s.rattlers.size
