@@ -703,8 +703,10 @@ def fit_two_branch(
     continuous at 1 and normalised on ``[x_min, inf)``:
     ``1/k' = int_{x_min}^1 x^-alpha dx + 1/beta``. With the sufficient
     statistics ``S_w = sum_{x<1} ln x`` and ``T_s = sum_{x>=1} (x - 1)``,
-    ``ln L = n ln k' - alpha S_w - beta T_s``, maximised over alpha in
-    [-10, 10], beta in [1e-3, 100]. ``k`` is the amplitude matching
+    ``ln L = n ln k' - alpha S_w - beta T_s``. For fixed alpha the optimal
+    beta solves ``T_s W beta^2 + T_s beta - n = 0`` (``W = int_{x_min}^1
+    x^-alpha dx``), so the profile likelihood is maximised over alpha in
+    [-10, 10] alone. ``k`` is the amplitude matching
     :func:`histogram` (``k' n_range/n``); ``derived`` holds Eq. 4's k (on
     [0, inf)), and the Eq. 5 check ``beta^2`` against ``(1-alpha)(2-alpha)``
     with their bootstrap spreads in ``derived_stderr``.
@@ -721,17 +723,22 @@ def fit_two_branch(
                              "(are all forces equal to the mean?)")
         s_w = float(np.log(w[weak]).sum())
         t_s = float((w[~weak] - 1).sum())
+        if t_s <= 0:
+            raise _Undefined("the strong contacts all have N = <N>: no exponential tail to fit")
         n = w.size
 
-        def nll(p: NDArray[np.float64]) -> float:
-            a, b = float(p[0]), float(p[1])
-            inv_k = np.exp(_log_w(a, x_min, 1.0)) + 1.0 / b
-            return -(-n * np.log(inv_k) - a * s_w - b * t_s)
+        def beta_of(a: float) -> float:
+            # d ln L / d beta = 0:  T_s W beta^2 + T_s beta - n = 0, W = int_{x_min}^1 x^-alpha dx
+            wa = np.exp(_log_w(a, x_min, 1.0))
+            return float(2 * n / (t_s + np.sqrt(t_s * t_s + 4 * t_s * wa * n)))
 
-        beta0 = n_s / max(t_s, 1e-12)
-        opt = so.minimize(nll, np.array([0.0, min(max(beta0, 0.01), 99.0)]), method="L-BFGS-B",
-                          bounds=[(-10.0, 10.0), (1e-3, 100.0)])
-        a, b = float(opt.x[0]), float(opt.x[1])
+        def nll(a: float) -> float:
+            b = beta_of(a)
+            return float(n * np.log(np.exp(_log_w(a, x_min, 1.0)) + 1.0 / b) + a * s_w + b * t_s)
+
+        opt = so.minimize_scalar(nll, bounds=(-10.0, 10.0), method="bounded", options={"xatol": 1e-10})
+        a = float(opt.x)
+        b = beta_of(a)
         k = n / v.size / (np.exp(_log_w(a, x_min, 1.0)) + 1.0 / b)
         return {"alpha": a, "beta": b, "k": float(k)}, -float(opt.fun), int(n)
 
