@@ -210,7 +210,18 @@ def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None
         If the format cannot be inferred (the message lists what each file
         looked like) or the files are malformed.
     OptionError
-        For an unknown ``format``.
+        For an unknown ``format`` or reader option.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from contactopt.library import disk_in_corner
+    >>> net = disk_in_corner()
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = write(net, folder / "corner.npz")
+    >>> back = read(folder / "corner.npz")
+    >>> back.n_contacts, back.boundaries[0].name == net.boundaries[0].name
+    (2, True)
     """
     paths = _expand(path_or_paths)
     if format is None:
@@ -253,6 +264,24 @@ def write(network: ContactNetwork, path: PathLike, format: str | None = None, **
     -------
     Path or list of Path
         What was written.
+
+    Raises
+    ------
+    FormatError
+        If the format cannot be inferred from the suffix, or the network cannot
+        be expressed in it (e.g. wall contacts in a LAMMPS pair dump).
+    OptionError
+        For an unknown ``format`` or writer option.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from contactopt.library import square_packing
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> write(square_packing(2), folder / "square.vtk").name
+    'square.vtk'
+    >>> [p.name for p in write(square_packing(2), folder / "tables", format="csv")]
+    ['particles.csv', 'contacts.csv', 'system.json']
     """
     if format is None:
         name = Path(path).name.lower()
