@@ -224,6 +224,11 @@ def test_HT_v_equals_relative_velocity(params, friction):
         assert np.isin(net.pairs[:, 0], loaded).any(), 'a contact must touch the loaded wall'
     H = equilibrium_matrix(net, friction)
     m = net.dim if friction else 1
+    # frictionless: d translations per particle, no rotation DOFs; frictional: 1 (2D) or 3 (3D) rotations more
+    n_rot = (1 if net.dim == 2 else 3) if friction else 0
+    n_loaded = sum(b.loaded_dofs.size for b in net.boundaries)
+    n_strain = net.dim * (net.dim + 1) // 2 if with_cell else 0
+    assert H.shape == (net.n_particles * (net.dim + n_rot) + n_loaded + n_strain, net.n_contacts * m)
     v = assemble_v(net, friction, dx, dth if friction else None, dwall, E)
     u_H = (H.T @ v).reshape(net.n_contacts, m)
     u_core = relative_velocity(net, dx, dth if friction else None, dwall, E)
