@@ -14,6 +14,10 @@ Definitions (used by :mod:`contactopt.stress`, :mod:`contactopt.plotting` and
   otherwise (default ``xi = 1``, i.e. ``N < <N>``); ``TIE_TOL`` keeps contacts
   whose force equals the mean up to rounding on the strong side, so a network
   whose forces are all equal has no weak contact.
+* **Equal forces.** If every force equals ``<N>`` there is no weak contact
+  (weak fraction 0, weak share 0), and every fit that needs a spread or a
+  tail (Eq. 1, the weak power law, Eqs. 2-3) is undefined: NaN values,
+  ``defined=False`` and a message saying why; nothing raises.
 * **Fits.** Every fit is a maximum of the unbinned likelihood of the contacts
   in its fit range, with the model density normalised on that range. The
   uncertainty is the standard deviation over ``n_boot`` bootstrap resamples of
@@ -346,7 +350,13 @@ def mueth_pdf(x: ArrayLike, a: float, b: float, beta: float) -> NDArray[np.float
 
 
 def eq5_beta(alpha: float) -> float:
-    """The beta of Eq. 5, ``sqrt((1 - alpha)(2 - alpha))`` (mean force 1); NaN if alpha >= 1."""
+    """The beta of Eq. 5, ``sqrt((1 - alpha)(2 - alpha))`` (mean force 1); NaN if alpha >= 1.
+
+    Examples
+    --------
+    >>> round(eq5_beta(0.0), 4), round(eq5_beta(0.3), 3)
+    (1.4142, 1.091)
+    """
     return float(np.sqrt((1 - alpha) * (2 - alpha))) if alpha < 1 else float("nan")
 
 
@@ -358,7 +368,15 @@ def eq9_closed_form(alpha: float, beta: float) -> float:
 
 
 def eq9_general(alpha: float, beta: float) -> float:
-    """``p_w/p = 1 / (1 + (2-alpha)(1+beta)/beta^2)`` for Eq. 3 with any alpha < 2, beta > 0."""
+    """``p_w/p = 1 / (1 + (2-alpha)(1+beta)/beta^2)`` for Eq. 3 with any alpha < 2, beta > 0.
+
+    Examples
+    --------
+    >>> round(eq9_general(0.0, 1.4), 3)   # the paper's p_w ~ 0.29 p
+    0.29
+    >>> abs(eq9_general(0.3, eq5_beta(0.3)) - eq9_closed_form(0.3, eq5_beta(0.3))) < 1e-12
+    True
+    """
     if alpha >= 2 or beta <= 0:
         return float("nan")
     return 1.0 / (1.0 + (2 - alpha) * (1 + beta) / beta**2)

@@ -51,7 +51,9 @@ so that ``q(max) = q`` and, in 2D, ``q(xi) = (e_1 . sigma(xi) e_1 - e_2 .
 sigma(xi) e_2)/2`` in the principal frame of the total stress. The curve
 returned is ``q(xi)/p`` and ``p(xi)/p`` with ``p`` the total pressure. When the
 total stress is isotropic (``q <= ISO_TOL p``) ``s_hat`` is undefined and the
-curve of ``q(xi)/p`` is NaN, with a message.
+curve of ``q(xi)/p`` is NaN, with a message. When every force equals ``<N>``
+(all contacts strong, see :mod:`contactopt.distribution`) the curves are 0
+for ``xi <= 1`` and jump to the totals just above 1.
 
 Fabric ``phi = (1/n) sum n (x) n`` over the contacts of the force sample;
 the partial fabric of the contacts below xi, ``phi(xi)``, is normalised by
@@ -258,7 +260,15 @@ def principal(sigma: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64
 
 
 def invariants(sigma: ArrayLike) -> tuple[float, float]:
-    """``(p, q)``: ``p = tr/d``; 2D ``q = (s_1 - s_2)/2``, 3D ``q = sqrt(3/2 s:s)``."""
+    """``(p, q)``: ``p = tr/d``; 2D ``q = (s_1 - s_2)/2``, 3D ``q = sqrt(3/2 s:s)``.
+
+    Examples
+    --------
+    >>> invariants([[3.0, 0.0], [0.0, 1.0]])
+    (2.0, 1.0)
+    >>> tuple(round(v, 12) for v in invariants(np.diag([3.0, 1.0, 1.0])))   # triaxial: q = s1 - s3
+    (1.666666666667, 2.0)
+    """
     s = np.asarray(sigma, dtype=float)
     d = s.shape[0]
     p = float(np.trace(s)) / d

@@ -81,3 +81,16 @@ def test_network_without_forces_is_an_error(tmp_path, capsys):
     cio.write(random_network(n=16), path)
     assert main(["analyse", str(path)]) == 2
     assert "carries no contact forces" in capsys.readouterr().err
+
+
+def test_exclude_walls_and_floor_are_reported(net_file, capsys):
+    net, path = net_file
+    assert main(["analyse", str(path), "--json", "--n-boot", "5", "--exclude-walls", "--floor", "0.8"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    s = rep["sample"]
+    assert s["n_wall_excluded"] == int(net.is_wall_contact.sum())
+    N = net.normal_forces
+    inner = ~net.is_wall_contact
+    assert s["n_below_floor"] == int(np.sum(inner & (N <= 0.8 * N.mean())))
+    assert s["n_used"] == int(np.sum(inner & (N > 0.8 * N.mean())))
+    assert rep["options"]["exclude_walls"] is True and rep["options"]["floor"] == 0.8
