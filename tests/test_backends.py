@@ -12,8 +12,7 @@ import pytest
 
 from contactopt import library
 from contactopt.errors import OptionError
-from contactopt.static import StaticProblem, Status, check_certificate, solve_static
-from contactopt.static import cvxpy_, highs_, nnls_, osqp_
+from contactopt.static import StaticProblem, Status, check_certificate, cvxpy_, highs_, nnls_, osqp_, solve_static
 from contactopt.static.cones import linear_rows
 
 

@@ -48,6 +48,7 @@ unknowns; 3D Coulomb cones are not polyhedral and are refused.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -246,7 +247,9 @@ def sample_forces(
         raise OptionError("sample_forces: 3D Coulomb cones are not polyhedral; hit-and-run here samples the "
                           "frictionless or 2D frictional admissible set")
     n_c, m = problem.n_contacts, problem.m
-    fb = force_bounds(problem, keep_solutions=True)
+    with warnings.catch_warnings():  # an empty set is raised below with its own message
+        warnings.simplefilter("ignore", RuntimeWarning)
+        fb = force_bounds(problem, keep_solutions=True)
     rep = fb.report
     if rep.status is Status.INFEASIBLE:
         raise NetworkError("sample_forces: no static solution exists for these loads, so the admissible set is "

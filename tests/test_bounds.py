@@ -1,0 +1,177 @@
+"""Per-contact force bounds: hand-derived ranges, unbounded self-stresses, subsets,
+agreement of the HiGHS and Clarabel engines, and the shortcuts against plain LPs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from contactopt import ContactNetwork, Wall, library
+from contactopt.detect import detect_pairs
+from contactopt.errors import OptionError
+from contactopt.static import StaticProblem, Status
+from contactopt.static.bounds import force_bounds
+from contactopt.static.highs_ import lp_data
+
+
+def rectangle_network(P: float = 2.0, Q: float = 1.0) -> ContactNetwork:
+    """2 x 2 unit disks (weight 1) in a box of side 4: top wall loaded down by P,
+    left wall loaded right by Q, bottom and right walls fixed.
+
+    Frictionless, each vertical line (top wall, 2 disks, floor) carries a from
+    the top wall, a + 1 between the disks and a + 2 on the floor, with a_1 +
+    a_2 = P; each horizontal line carries b on all three contacts, b_1 + b_2 =
+    Q. The admissible set is the rectangle [0, P] x [0, Q] (h = 2, bounded).
+    """
+    pos = np.array([[1.0, 1.0], [1.0, 3.0], [3.0, 1.0], [3.0, 3.0]])
+    walls = [Wall([0, 0], [0, 1], name="bottom"),
+             Wall([0, 4], [0, -1], dofs=("fixed", "loaded"), load=[0, -P], mass=1.0, name="top"),
+             Wall([0, 0], [1, 0], dofs=("loaded", "fixed"), load=[Q, 0], mass=1.0, name="left"),
+             Wall([4, 0], [-1, 0], name="right")]
+    pairs, _ = detect_pairs(pos, np.ones(4), walls, tol=1e-9)
+    return ContactNetwork(pos, np.ones(4), pairs, masses=np.ones(4), boundaries=walls, mu=0.5,
+                          loads=np.tile([0.0, -1.0], (4, 1)))
+
+
+def _rectangle_expected(net: ContactNetwork, P: float, Q: float) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = np.zeros(net.n_contacts), np.zeros(net.n_contacts)
+    n_p = net.n_particles
+    for a, (i, j) in enumerate(net.pairs):
+        vertical = abs(net.normals[a, 1]) > 0.5
+        if not vertical:
+            lo[a], hi[a] = 0.0, Q
+            continue
+        if i >= n_p:  # wall contact: floor (below, +2) or top wall (above, +0)
+            extra = 2.0 if net.boundaries[i - n_p].name == "bottom" else 0.0
+        else:
+            extra = 1.0
+        lo[a], hi[a] = extra, P + extra
+    return lo, hi
+
+
+def test_disk_in_corner_is_determinate():
+    lo, hi = force_bounds(library.disk_in_corner())
+    np.testing.assert_allclose(lo, 2 ** -0.5, atol=1e-9)
+    np.testing.assert_allclose(hi, 2 ** -0.5, atol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["highs", "clarabel"])
+def test_rectangle_bounds_by_hand(method):
+    P, Q = 2.0, 1.0
+    net = rectangle_network(P, Q)
+    b = force_bounds(net, method=method)
+    lo_x, hi_x = _rectangle_expected(net, P, Q)
+    tol = 1e-9 if method == "highs" else 1e-6
+    np.testing.assert_allclose(b.lo, lo_x, atol=tol * 10)
+    np.testing.assert_allclose(b.hi, hi_x, atol=tol * 10)
+    assert b.report.status is Status.SOLVED and not b.report.unbounded.any()
+
+
+@pytest.mark.parametrize("method", ["highs", "clarabel"])
+def test_fixed_walls_on_opposite_sides_give_inf(method):
+    net = library.disk_four_walls()
+    b = force_bounds(net, method=method)
+    lo, hi = b
+    assert np.all(np.isinf(hi)) and b.report.unbounded.all()
+    assert b.report.status is Status.SOLVED  # a result, not a failure
+    # the floor carries at least the weight; the other walls can be unloaded
+    np.testing.assert_allclose(lo, [1.0, 0.0, 0.0, 0.0], atol=1e-7)
+
+
+def test_three_disks_in_box_only_the_horizontal_chain_is_unbounded():
+    net = library.three_disks_in_box()
+    lo, hi = force_bounds(net)
+    horizontal = np.abs(net.normals[:, 0]) > 0.99
+    assert np.all(np.isinf(hi[horizontal])) and np.all(np.isfinite(hi[~horizontal]))
+    # the top disk's two contacts are determinate: N = 1 / (2 cos 30)
+    top = np.flatnonzero(net.pairs[:, 1] == 2)
+    np.testing.assert_allclose(lo[top], 1 / np.sqrt(3), atol=1e-9)
+    np.testing.assert_allclose(hi[top], 1 / np.sqrt(3), atol=1e-9)
+
+
+def test_subset_fast_path_matches_full():
+    net = library.random_network(n=16, seed=3)
+    full = force_bounds(net)
+    sub = force_bounds(net, contacts=[2, 5, 7])
+    np.testing.assert_allclose(sub.lo[[2, 5, 7]], full.lo[[2, 5, 7]], atol=1e-7)
+    np.testing.assert_allclose(sub.hi[[2, 5, 7]], full.hi[[2, 5, 7]], atol=1e-7)
+    others = np.setdiff1d(np.arange(net.n_contacts), [2, 5, 7])
+    assert np.all(np.isnan(sub.lo[others])) and np.all(np.isnan(sub.hi[others]))
+    assert sub.report.n_solves < full.report.n_solves
+    mask = np.zeros(net.n_contacts, dtype=bool)
+    mask[[2, 5]] = True
+    np.testing.assert_array_equal(force_bounds(net, contacts=mask).report.contacts, [2, 5])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_shortcuts_agree_with_plain_linprog(seed):
+    """Every bound (including lo = 0 shortcuts and inf from rays) against an independent LP."""
+    net = library.random_network(n=9, seed=seed)
+    b = force_bounds(net)
+    p = StaticProblem.from_network(net)
+    _, _, bounds = lp_data(p)
+    for a in range(net.n_contacts):
+        c = np.zeros(p.n_contacts)
+        c[a] = 1.0
+        mn = linprog(c, A_eq=p.H, b_eq=-p.F, bounds=bounds, method="highs")
+        mx = linprog(-c, A_eq=p.H, b_eq=-p.F, bounds=bounds, method="highs")
+        assert mn.status == 0
+        assert np.isclose(b.lo[a], mn.fun * p.f_ref, atol=1e-7)
+        if mx.status == 3:
+            assert np.isinf(b.hi[a])
+        else:
+            assert np.isclose(b.hi[a], -mx.fun * p.f_ref, atol=1e-7)
+
+
+@pytest.mark.parametrize("seed", [0, 4])
+def test_highs_and_clarabel_agree_with_friction_2d(seed):
+    net = library.random_network(n=9, seed=seed, mu=0.4, load="consistent", friction_load=True)
+    a = force_bounds(net, friction=True, method="highs")
+    c = force_bounds(net, friction=True, method="clarabel")
+    np.testing.assert_array_equal(np.isinf(a.hi), np.isinf(c.hi))
+    fin = np.isfinite(a.hi)
+    scale = max(1.0, float(np.abs(a.hi[fin]).max(initial=1.0)))
+    np.testing.assert_allclose(a.lo, c.lo, atol=1e-5 * scale)
+    np.testing.assert_allclose(a.hi[fin], c.hi[fin], atol=1e-5 * scale)
+
+
+def test_bound_achieving_solutions_are_admissible_3d():
+    net = library.sphere_pyramid()
+    b = force_bounds(net, friction=True, keep_solutions=True)
+    p = StaticProblem.from_network(net, friction=True)
+    assert b.report.method == "clarabel" and b.report.solutions
+    for (a, sense), r in b.report.solutions.items():
+        rs = r.ravel() / p.f_ref
+        assert p.equilibrium_residual(rs) < 1e-6 and p.cone_violation(rs) < 1e-6
+        assert np.isclose(r[a, 0], b.lo[a] if sense == "min" else b.hi[a], atol=1e-6)
+    assert np.all(b.lo <= b.hi + 1e-9)
+
+
+def test_infeasible_network_returns_status_and_warns():
+    with pytest.warns(RuntimeWarning, match="no static solution"):
+        b = force_bounds(library.one_sided_support())
+    assert b.report.status is Status.INFEASIBLE
+    assert np.all(np.isnan(b.lo)) and np.all(np.isnan(b.hi))
+
+
+def test_bad_arguments():
+    net = library.disk_in_corner()
+    with pytest.raises(OptionError, match="unknown method 'simplex'; available: auto, highs, clarabel"):
+        force_bounds(net, method="simplex")
+    with pytest.raises(OptionError, match="contact index 5 out of range; the network has 2 contacts"):
+        force_bounds(net, contacts=[0, 5])
+    with pytest.raises(OptionError, match="3D Coulomb cones need method 'clarabel'"):
+        force_bounds(library.sphere_in_corner(), friction=True, method="highs")
+    with pytest.raises(OptionError, match=r"mask has shape \(3,\); expected \(2,\)"):
+        force_bounds(net, contacts=np.ones(3, dtype=bool))
+
+
+def test_top_level_export():
+    import contactopt
+
+    fb = getattr(contactopt, "force_bounds", None)
+    if fb is None:
+        pytest.skip("contactopt.force_bounds is not exported yet (the main developer adds it to __init__)")
+    lo, hi = fb(library.disk_four_walls())
+    assert np.all(np.isinf(hi)) and lo[0] == pytest.approx(1.0)
