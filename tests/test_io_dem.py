@@ -13,6 +13,7 @@ import pytest
 
 import contactopt.io as cio
 from contactopt.assembly import body_residuals, dof_map
+from contactopt.errors import FormatError
 from contactopt.io import read, static_imbalance, write
 from contactopt.network import ContactNetwork
 
@@ -458,3 +459,28 @@ def test_min_compliance_against_file_forces(case: str, record_property: pytest.R
     record_property("min_compliance_relative_difference", rel)
     print(f"{case}: |N_min_compliance - N_file| / |N_file| = {rel:.3g}, max {np.abs(diff).max() / net.forces[:, 0].mean():.3g} <N>")
     assert np.isfinite(rel)
+
+
+def test_lammps_data_round_trip(tmp_path: Path) -> None:
+    """read_data files come back: positions, radii, ids, velocities, spins exactly,
+    masses to round-off (through the density), the periodic box from the header."""
+    from test_io_native import _decorate
+
+    from contactopt.library import random_network
+
+    net = _decorate(random_network(n=27, dim=3, seed=8, boundary="periodic"), 8)
+    write(net, tmp_path / "p.data")
+    back = read(tmp_path / "p.data")
+    assert back.meta["format"] == "lammps-data" and back.n_contacts == 0
+    for name in ("positions", "radii", "ids", "velocities", "spins"):
+        assert np.array_equal(getattr(back, name), getattr(net, name)), name
+    assert np.allclose(back.masses, net.masses, rtol=1e-15)
+    assert back.cell is not None and net.cell is not None
+    assert np.array_equal(back.cell.lo, net.cell.lo) and np.array_equal(back.cell.hi, net.cell.hi)
+    flat = _decorate(random_network(n=16, dim=2, seed=9, boundary="walls"), 9)
+    write(flat, tmp_path / "f.data")
+    back2 = read(tmp_path / "f.data")
+    assert back2.dim == 2 and back2.cell is None
+    assert np.array_equal(back2.positions, flat.positions) and np.array_equal(back2.spins, flat.spins)
+    with pytest.raises(FormatError, match="3D file read as 2D"):
+        read(tmp_path / "p.data", dim=2)

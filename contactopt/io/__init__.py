@@ -21,7 +21,7 @@ format             read   write  files (module)
 ``yade``           yes    no     particles_raw.csv, contacts_raw.csv, cell.json (:mod:`.yade`)
 ``vtk``            no     yes    ``*.vtk`` legacy poly-data for ParaView (:mod:`.vtk`)
 ``vtp``            no     yes    ``*.vtp`` XML poly-data for ParaView (:mod:`.vtk`)
-``lammps-data``    no     yes    ``*.data`` LAMMPS read_data file of the particles
+``lammps-data``    yes    yes    ``*.data`` LAMMPS read_data file of the particles
                                  (:mod:`.lammps_data`)
 =================  =====  =====  ==========================================================
 
@@ -110,11 +110,12 @@ FORMATS: dict[str, Format] = {
                   csv_.write_csv),
     "vtk": Format("vtk", "legacy ASCII VTK poly-data for ParaView", None, vtk.write_vtk, (".vtk",)),
     "vtp": Format("vtp", "VTK XML poly-data for ParaView", None, vtk.write_vtp, (".vtp",)),
-    "lammps-data": Format("lammps-data", "LAMMPS read_data file of the particles (atom_style sphere)", None,
-                          lammps_data.write_lammps_data, (".data",)),
+    "lammps-data": Format("lammps-data", "LAMMPS read_data file of the particles (atom_style sphere)",
+                          _single(lammps_data.read_lammps_data, "lammps-data"), lammps_data.write_lammps_data,
+                          (".data",)),
 }
 
-SNIFFERS: list[Callable[[Path, str], str | None]] = [csv_.sniff, lammps.sniff, lmgc90.sniff, yade.sniff]
+SNIFFERS: list[Callable[[Path, str], str | None]] = [csv_.sniff, lammps.sniff, lammps_data.sniff, lmgc90.sniff, yade.sniff]
 """Format modules add ``sniffer(path, head) -> format name | "aux" | None``;
 ``head`` is the file's first 4 kB decoded as text (empty for binary files)."""
 
