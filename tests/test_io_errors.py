@@ -209,3 +209,26 @@ def test_nearest_admissible_forces() -> None:
     r = out["r"]
     assert np.all(r[:, 0] >= -1e-9 * r[:, 0].max())
     assert np.all(np.abs(r[:, 1]) <= net.mu * r[:, 0] + 1e-6 * r[:, 0].max())
+
+
+def test_triclinic_box(tmp_path: Path) -> None:
+    d = _copy("lammps_3d_N500", tmp_path)
+    p = d / "particles.dump"
+    p.write_text(p.read_text().replace("ITEM: BOX BOUNDS pp pp pp", "ITEM: BOX BOUNDS xy xz yz pp pp pp", 1))
+    with pytest.raises(FormatError, match=r"particles\.dump: line 5: triclinic or malformed box"):
+        read(d)
+
+
+def test_unknown_liggghts_keyword() -> None:
+    with pytest.raises(FormatError, match=r"computes\['pgl'\]: unknown pair/gran/local keyword 'forces'"):
+        read(DATA / "liggghts_3d_N500", computes={"pgl": "pos id forces"})
+
+
+def test_not_a_number(tmp_path: Path) -> None:
+    d = _copy("yade_3d_N500", tmp_path)
+    p = d / "particles_raw.csv"
+    row = p.read_text().splitlines()[9].split(",")
+    row[4] = "big"
+    _edit(p, 10, ",".join(row))
+    with pytest.raises(FormatError, match=r"particles_raw\.csv: line 10, column 'radius': 'big' is not a number"):
+        read(d)
