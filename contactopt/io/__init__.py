@@ -138,7 +138,7 @@ def sniff(path: PathLike) -> str | None:
     name = p.name.lower()
     if raw.startswith(b"PK") and name.endswith(".npz"):
         return "npz"
-    if name.endswith(".graphml") or head.lstrip().startswith("<?xml") and "<graphml" in head:
+    if name.endswith(".graphml") or (head.lstrip().startswith("<?xml") and "<graphml" in head):
         return "graphml"
     for sniffer in SNIFFERS:
         found = sniffer(p, head)

@@ -66,7 +66,8 @@ from ..errors import FormatError, NetworkError
 from ..network import ContactNetwork, PeriodicCell
 from ._files import PathLike, atomic_write, from_json, to_json
 
-__all__ = ["FORMAT_NAME", "VERSION", "write_npz", "read_npz", "write_json", "read_json", "network_fields"]
+__all__ = ["FORMAT_NAME", "VERSION", "write_npz", "read_npz", "write_json", "read_json", "network_to_dict",
+           "network_from_dict"]
 
 FORMAT_NAME = "contactopt-network"
 VERSION = 1
@@ -74,19 +75,6 @@ VERSION = 1
 PARTICLE_FIELDS = ("positions", "radii", "masses", "inertia", "velocities", "spins", "ids", "loads", "torques")
 CONTACT_FIELDS = ("pairs", "normals", "points", "gaps", "mu", "shifts")
 INT_FIELDS = ("ids", "pairs", "shifts")
-
-
-def network_fields(network: ContactNetwork) -> dict[str, Any]:
-    """All fields of ``network`` as constructor keyword arguments.
-
-    The result rebuilds the network with ``ContactNetwork(**fields)``.
-    """
-    kw: dict[str, Any] = {name: np.array(getattr(network, name)) for name in PARTICLE_FIELDS + CONTACT_FIELDS}
-    kw["forces"] = None if network.forces is None else np.array(network.forces)
-    kw["boundaries"] = tuple(network.boundaries)
-    kw["cell"] = network.cell
-    kw["meta"] = network.meta
-    return kw
 
 
 def _build(kw: dict[str, Any], source: str) -> ContactNetwork:
