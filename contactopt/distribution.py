@@ -632,6 +632,46 @@ def _log_mueth_norm(b: float, beta: float, lo: float) -> float:
     return float(np.log(e - b * j))
 
 
+def _newton_2d(
+    fun: Callable[[NDArray[np.float64]], tuple[float, NDArray[np.float64]]],
+    x0: NDArray[np.float64],
+    bounds: list[tuple[float, float]],
+    max_iter: int = 30,
+) -> tuple[NDArray[np.float64], float] | None:
+    """Damped Newton from a nearby start (Hessian by forward differences of the
+    analytic gradient, Armijo backtracking); None unless it converges strictly
+    inside ``bounds``. Used for bootstrap refits, which start at the full
+    sample's optimum, where it needs a few steps and no BLAS-threaded solver."""
+    lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+    x = np.asarray(x0, dtype=float).copy()
+    f, g = fun(x)
+    for _ in range(max_iter):
+        h = 1e-6 * np.maximum(1.0, np.abs(x))
+        H = np.empty((2, 2))
+        for k in range(2):
+            e = np.zeros(2)
+            e[k] = h[k]
+            H[:, k] = (fun(x + e)[1] - g) / h[k]
+        H = 0.5 * (H + H.T)
+        if H[0, 0] <= 0 or np.linalg.det(H) <= 0:
+            return None
+        step = -np.linalg.solve(H, g)
+        t = 1.0
+        while t > 1e-8:
+            xn = x + t * step
+            if np.all(xn > lo) and np.all(xn < hi):
+                fn, gn = fun(xn)
+                if fn <= f + 1e-4 * t * float(g @ step):
+                    break
+            t *= 0.5
+        else:
+            return None
+        x, f, g = xn, fn, gn
+        if float(np.max(np.abs(t * step))) < 1e-10 * max(1.0, float(np.max(np.abs(x)))):
+            return x, f
+    return None
+
+
 def fit_mueth(
     x: ArrayLike | ForceSample, x_min: float = X_MIN, n_boot: int = N_BOOT, seed: int = 0
 ) -> FitResult:
@@ -679,17 +719,21 @@ def fit_mueth(
             grad = np.array([float((g / inner).sum()) + n * dz_db / z, sx + n * dz_dbeta / z])
             return f, grad
 
-        best = None
-        for x0 in start:
-            opt = so.minimize(nll, x0, jac=True, method="L-BFGS-B", bounds=[(-20.0, 1.0 - 1e-9), (1e-3, 50.0)])
-            if best is None or opt.fun < best.fun:
-                best = opt
-        assert best is not None
+        bounds = [(-20.0, 1.0 - 1e-9), (1e-3, 50.0)]
+        found = _newton_2d(nll, start[0], bounds) if len(start) == 1 else None
+        if found is None:
+            best = None
+            for x0 in start:
+                opt = so.minimize(nll, x0, jac=True, method="L-BFGS-B", bounds=bounds)
+                if best is None or opt.fun < best.fun:
+                    best = opt
+            assert best is not None
+            found = (best.x, float(best.fun))
         if len(start) > 1:  # the first call is the full sample: bootstrap refits start at its optimum
-            start[:] = [best.x.copy()]
-        b, beta = float(best.x[0]), float(best.x[1])
+            start[:] = [found[0].copy()]
+        b, beta = float(found[0][0]), float(found[0][1])
         a = n / v.size / np.exp(_log_mueth_norm(b, beta, x_min))
-        return {"a": float(a), "b": b, "beta": beta}, -float(best.fun), int(n)
+        return {"a": float(a), "b": b, "beta": beta}, -found[1], int(n)
 
     res = _bootstrap("mueth", xs, est, (x_min, float("inf")), 2, n_boot, seed)
     if res.defined and res.params["b"] > 1 - 1e-6:
