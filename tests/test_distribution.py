@@ -218,3 +218,16 @@ def test_strong_network_connectivity_on_a_lattice():
     # inclined contacts of a triangular lattice alternate: the strong network spans the whole height
     assert sn["largest_extent"][1] == pytest.approx(np.ptp(net.positions[:, 1]))
     assert sn["n_components"] >= 1 and sn["largest_contacts"] <= sn["n_strong_contacts"]
+
+
+def test_mueth_bootstrap_newton_matches_lbfgsb(monkeypatch):
+    import contactopt.distribution as dist
+
+    rng = np.random.default_rng(9)
+    x = rng.exponential(1.0, 3000) + rng.uniform(0, 0.5, 3000)
+    fast = dist.fit_mueth(x / x.mean(), n_boot=10, seed=2)
+    monkeypatch.setattr(dist, "_newton_2d", lambda *a, **k: None)
+    slow = dist.fit_mueth(x / x.mean(), n_boot=10, seed=2)
+    assert fast.params == slow.params
+    for k in ("b", "beta"):
+        assert fast.stderr[k] == pytest.approx(slow.stderr[k], rel=1e-3)
