@@ -484,3 +484,21 @@ def test_lammps_data_round_trip(tmp_path: Path) -> None:
     assert np.array_equal(back2.positions, flat.positions) and np.array_equal(back2.spins, flat.spins)
     with pytest.raises(FormatError, match="3D file read as 2D"):
         read(tmp_path / "p.data", dim=2)
+
+
+def test_lammps_density_column_and_diameter(tmp_path: Path) -> None:
+    """Atom dumps with 'diameter' and 'density' instead of 'radius' and 'mass',
+    columns in another order: found by name."""
+    atoms, _, _ = _dump(DATA / "lammps_3d_N500" / "particles.dump")
+    src = (DATA / "lammps_3d_N500" / "particles.dump").read_text().splitlines()
+    rho = atoms[:, 5] / (4 / 3 * np.pi * atoms[:, 4] ** 3)
+    out = src[:8] + ["ITEM: ATOMS x y z density diameter id"]
+    out += [f"{r[1]:.17g} {r[2]:.17g} {r[3]:.17g} {q:.17g} {2 * r[4]:.17g} {int(r[0])}" for r, q in zip(atoms, rho)]
+    (tmp_path / "particles.dump").write_text("\n".join(out) + "\n")
+    shutil.copy(DATA / "lammps_3d_N500" / "contacts.dump", tmp_path / "contacts.dump")
+    net = read(tmp_path, mu=0.4)
+    ref = read(DATA / "lammps_3d_N500")
+    assert np.array_equal(net.positions, ref.positions) and np.array_equal(net.ids, ref.ids)
+    assert np.allclose(net.radii, ref.radii, rtol=1e-15) and np.allclose(net.masses, ref.masses, rtol=1e-13)
+    assert np.array_equal(net.forces[:, 0], ref.forces[:, 0])
+    assert net.meta["mu_source"] == "argument"

@@ -13,7 +13,8 @@ of the contacts from ``compute pair/local`` (granular pair styles) and
 
 Columns are found by name. Atom columns: ``id``, positions (``x y z``, or
 unwrapped ``xu yu zu``, or scaled ``xs ys zs``), ``radius`` or ``diameter``,
-optionally ``mass`` (else ``density`` times the sphere volume), ``vx vy vz``,
+optionally ``mass`` (else a ``density`` column, else the ``density``
+argument, times the sphere volume), ``vx vy vz``,
 ``omegax omegay omegaz``; other standard per-atom columns (``type``, ``ix``,
 ``fx``, ...) are accepted and ignored. A local dump names its columns
 ``c_ID[k]``: value k of compute ``ID``. ``computes={ID: "keywords"}`` says what
@@ -67,7 +68,7 @@ DEFAULT_COMPUTES = {"pr": "patom1 patom2", "pl": "dist force p1 p2 p3"}
 """What ``c_pr[k]`` and ``c_pl[k]`` hold by default (the recipe in the module docstring)."""
 
 ATOM_COLUMNS = frozenset(
-    "id type mol proc element x y z xu yu zu xs ys zs xsu ysu zsu ix iy iz radius diameter mass q "
+    "id type mol proc element x y z xu yu zu xs ys zs xsu ysu zsu ix iy iz radius diameter mass density q "
     "vx vy vz omegax omegay omegaz angmomx angmomy angmomz fx fy fz tqx tqy tqz".split()
 )
 """Per-atom columns the atom reader knows (the unused ones are ignored)."""
@@ -192,11 +193,13 @@ def read_atoms(snap: DumpSnapshot, dim: int | None, density: float | None,
     R = snap.column("radius") if "radius" in cols else 0.5 * snap.column("diameter")
     if "mass" in cols:
         m = snap.column("mass")
+    elif "density" in cols:
+        m = snap.column("density") * 4.0 / 3.0 * np.pi * R**3
     elif density is not None:
         m = density * 4.0 / 3.0 * np.pi * R**3
     else:
-        raise FormatError(f"{path}: line {line}: column 'mass' is missing; pass density= (kg/m^3) or add mass to "
-                          "the dump")
+        raise FormatError(f"{path}: line {line}: columns 'mass' and 'density' are missing; pass density= (kg/m^3) "
+                          "or add mass to the dump")
     for name, arr in (("radius" if "radius" in cols else "diameter", R), ("mass", m)):
         bad = np.flatnonzero(arr <= 0)
         if bad.size:
