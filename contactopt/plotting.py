@@ -29,6 +29,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 from numpy.typing import ArrayLike, NDArray
 
 from .bodies import Cylinder, Wall
@@ -153,7 +154,9 @@ def plot_force_chains(
 
     Each force-carrying contact is a segment between the centres of its two
     particles (or from the centre to the contact point on a wall), as thick as
-    its normal force: the largest force is ``width`` mean diameters thick.
+    its normal force: the largest force is ``width`` mean diameters thick. In
+    a periodic cell (drawn dashed) a contact across the boundary is drawn from
+    both ends towards the images, clipped to the cell.
 
     Parameters
     ----------
@@ -185,6 +188,17 @@ def plot_force_chains(
     smp = force_sample(network, r, floor=floor)
     N = _normal_forces(network, r)[smp.contacts]
     seg = _segments(network, smp.contacts)
+    cell_patch = None
+    if network.cell is not None:
+        # a contact through a periodic boundary is drawn at both of its ends, clipped to the cell
+        across = np.flatnonzero(np.any(network.shifts[smp.contacts] != 0, axis=1))
+        j = network.pairs[smp.contacts[across], 1]
+        xj = network.positions[j]
+        seg = np.concatenate([seg, np.stack([xj - network.branch_vectors[smp.contacts[across]], xj], axis=1)])
+        N = np.concatenate([N, N[across]])
+        lo, hi = network.cell.lo, network.cell.hi
+        cell_patch = Rectangle((float(lo[0]), float(lo[1])), float(hi[0] - lo[0]), float(hi[1] - lo[1]),
+                               fill=False, ls="--", lw=1.0, ec="0.4")
     wall_segs = []
     if walls:
         for b in network.boundaries:
@@ -201,7 +215,10 @@ def plot_force_chains(
             2 * network.radii, 2 * network.radii, np.zeros(network.n_particles), units="xy",
             offsets=network.positions, offset_transform=ax.transData, facecolors="none",
             edgecolors="0.65", linewidths=0.4))
-    ax.add_collection(LineCollection(list(seg), linewidths=N * scale, colors=color, capstyle="round"))
+    chains = ax.add_collection(LineCollection(list(seg), linewidths=N * scale, colors=color, capstyle="round"))
+    if cell_patch is not None:
+        ax.add_patch(cell_patch)
+        chains.set_clip_path(cell_patch)
     if wall_segs:
         ax.add_collection(LineCollection(wall_segs, linewidths=2.0, colors="0.4"))
     ax.set_xlabel("x (m)")

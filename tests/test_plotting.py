@@ -122,3 +122,15 @@ def test_save_figure_rejects_unknown_suffix(small, tmp_path):
     with pytest.raises(ContactoptError, match="unsupported file type '.bmp'"):
         save_figure(ax, tmp_path / "x.bmp")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_periodic_contacts_drawn_at_both_ends(tmp_path):
+    net = random_network(n=49, boundary="periodic", seed=2)
+    net = net.with_forces(np.array(net.meta["r0"]))
+    across = int(np.any(net.shifts != 0, axis=1).sum())
+    assert across > 0
+    ax = plot_force_chains(net)
+    chains = ax.collections[0]
+    assert len(chains.get_segments()) == net.n_contacts + across
+    assert chains.get_clip_path() is not None
+    assert png_size(save_figure(ax, tmp_path / "periodic.png", dpi=40)) == (256, 192)
