@@ -132,5 +132,5 @@ def test_periodic_contacts_drawn_at_both_ends(tmp_path):
     ax = plot_force_chains(net)
     chains = ax.collections[0]
     assert len(chains.get_segments()) == net.n_contacts + across
-    assert chains.get_clip_path() is not None
+    assert chains.get_clip_box() is not None  # a Rectangle clip becomes a clip box in matplotlib
     assert png_size(save_figure(ax, tmp_path / "periodic.png", dpi=40)) == (256, 192)
