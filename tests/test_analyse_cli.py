@@ -94,3 +94,15 @@ def test_exclude_walls_and_floor_are_reported(net_file, capsys):
     assert s["n_below_floor"] == int(np.sum(inner & (N <= 0.8 * N.mean())))
     assert s["n_used"] == int(np.sum(inner & (N > 0.8 * N.mean())))
     assert rep["options"]["exclude_walls"] is True and rep["options"]["floor"] == 0.8
+
+
+def test_3d_network_json_and_figures(tmp_path, capsys):
+    net = random_network(n=27, dim=3, seed=2)
+    net = net.with_forces(np.array(net.meta["r0"]))
+    path = tmp_path / "net3.npz"
+    cio.write(net, path)
+    assert main(["analyse", str(path), "--json", "--n-boot", "5", "--figures", str(tmp_path / "f")]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["network"]["dim"] == 3 and len(rep["stress"]["sigma"]) == 3
+    assert any(f.endswith("force_layer.png") for f in rep["figures"])
+    assert "a_weak" not in rep["fabric"]  # the 2D anisotropy a is not defined in 3D
