@@ -3,7 +3,8 @@
 Definitions (used everywhere in contactopt)
 -------------------------------------------
 * ``rank(H)``: numerical rank. Small problems (``n_dof * n_c*m <=
-  DENSE_LIMIT``): dense SVD, rank = #{s_k > tol}, ``tol = max(shape) * eps *
+  DENSE_LIMIT``, or up to ``DENSE_FALLBACK_LIMIT`` when SuiteSparseQR is not
+  installed): dense SVD, rank = #{s_k > tol}, ``tol = max(shape) * eps *
   s_max``. Larger: SuiteSparseQR's rank-revealing sparse QR (the ``sparseqr``
   binding) of ``A = H^T``, with its default tolerance ``20 (m + n) eps
   max_j ||A_:j||``. SuiteSparseQR detects rank by Heath's dead-column test,
@@ -61,7 +62,10 @@ __all__ = [
 
 FORCE_FLOOR = 1e-9
 GAP_TOL = 1e-9
-DENSE_LIMIT = 4_000_000
+DENSE_LIMIT = 1_000_000
+"""Largest ``n_dof * n_c*m`` ranked by dense SVD under ``method='auto'``."""
+DENSE_FALLBACK_LIMIT = 25_000_000
+"""Largest size ranked by dense SVD when SuiteSparseQR is not installed."""
 
 
 @contextlib.contextmanager
@@ -92,6 +96,11 @@ def numerical_rank(H: sp.spmatrix | NDArray[np.float64], method: str = "auto") -
     shape = H.shape
     if method == "auto":
         method = "svd" if shape[0] * shape[1] <= DENSE_LIMIT else "spqr"
+        if method == "spqr" and shape[0] * shape[1] <= DENSE_FALLBACK_LIMIT:
+            try:
+                import sparseqr  # noqa: F401
+            except ImportError:
+                method = "svd"
     if method not in ("svd", "spqr"):
         raise ValueError(f"numerical_rank: unknown method {method!r}; expected 'auto', 'svd' or 'spqr'")
     if min(shape) == 0:
