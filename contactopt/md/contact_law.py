@@ -126,7 +126,7 @@ def hertz_restitution(beta: float) -> float:
 
     back.terminal = True  # type: ignore[attr-defined]
     back.direction = -1  # type: ignore[attr-defined]
-    sol = solve_ivp(rhs, (0.0, 100.0), [0.0, 1.0], events=back, rtol=1e-11, atol=1e-13, method="DOP853")
+    sol = solve_ivp(rhs, (0.0, 30.0), [0.0, 1.0], events=back, rtol=1e-10, atol=1e-12, method="DOP853")
     if not sol.t_events[0].size:
         return 0.0
     return float(-sol.y_events[0][0][1])
@@ -136,13 +136,12 @@ def hertz_restitution(beta: float) -> float:
 def hertz_damping(e_n: float) -> float:
     """Dimensionless damping ``beta`` of the Tsuji--Hertz law giving restitution ``e_n``.
 
-    Root of ``hertz_restitution(beta) = e_n`` (bracketed in [0, 50]).
+    Root of ``hertz_restitution(beta) = e_n``, bracketed in [0, 5] (at
+    ``beta = 5`` the collision is overdamped: the overlap never returns to zero).
     """
     if e_n >= 1.0:
         return 0.0
-    if hertz_restitution(50.0) > e_n:
-        raise OptionError(f"e_n: {e_n} is too small for the Hertz law; expected e_n >= {hertz_restitution(50.0):.3g}")
-    return float(brentq(lambda b: hertz_restitution(b) - e_n, 0.0, 50.0, xtol=1e-12))
+    return float(brentq(lambda b: hertz_restitution(b) - e_n, 0.0, 5.0, xtol=1e-10))
 
 
 @dataclass(frozen=True)
@@ -211,7 +210,10 @@ class ContactLaw:
         return hertz_damping(self.e_n)
 
     def params(self) -> NDArray[np.float64]:
-        """The parameter vector the force kernels read (layout ``P_*`` in this module)."""
+        """The parameter vector the force kernels read (layout ``P_*`` in this module); computed once."""
+        cached = self.__dict__.get("_params")
+        if cached is not None:
+            return cached
         p = np.zeros(N_PARAMS)
         p[P_NORMAL] = NORMAL_LAWS.index(self.normal)
         p[P_KN] = self.k_n
@@ -220,6 +222,8 @@ class ContactLaw:
         p[P_TANG] = TANGENTIAL_LAWS.index(self.tangential)
         p[P_KT] = self.kt_ratio
         p[P_GT] = self.damping_t if self.tangential == "spring" else self.viscous_t
+        p.flags.writeable = False
+        self.__dict__["_params"] = p
         return p
 
     def to_dict(self) -> dict[str, Any]:

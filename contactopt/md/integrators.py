@@ -39,7 +39,10 @@ _LOADED = WALL_KINDS.index("loaded")
 
 
 def _wall_acceleration(state: MDState) -> NDArray[np.float64]:
+    """``(load + wall_force - drag v) / M`` on loaded walls, 0 elsewhere."""
     acc = np.zeros(state.n_walls)
+    if not state.n_walls:
+        return acc
     ld = state.wall_kind == _LOADED
     acc[ld] = (state.wall_load[ld] + state.wall_force[ld] - state.wall_drag[ld] * state.wall_v[ld]) / state.wall_mass[ld]
     return acc
@@ -90,12 +93,14 @@ def _verlet(state: MDState) -> None:
         state.v += h * state.force / state.mass[:, None]
         state.w += h * state.torque / state.inertia[:, None]
         state.x += dt * state.v
-    ld = state.wall_kind == _LOADED
-    dr = state.wall_kind == _DRIVEN
-    state.wall_v[ld] += h * _wall_acceleration(state)[ld]
-    state.wall_v[dr] = state.wall_drive_v[dr]
-    state.wall_v[~(ld | dr)] = 0.0
-    state.wall_s += dt * state.wall_v
+    walls = state.n_walls > 0
+    if walls:
+        ld = state.wall_kind == _LOADED
+        dr = state.wall_kind == _DRIVEN
+        state.wall_v[ld] += h * _wall_acceleration(state)[ld]
+        state.wall_v[dr] = state.wall_drive_v[dr]
+        state.wall_v[~(ld | dr)] = 0.0
+        state.wall_s += dt * state.wall_v
     _advance_shear(state)
     _forces(state, d_max2)
     if fast:
@@ -103,7 +108,8 @@ def _verlet(state: MDState) -> None:
     else:
         state.v += h * state.force / state.mass[:, None]
         state.w += h * state.torque / state.inertia[:, None]
-    state.wall_v[ld] += h * _wall_acceleration(state)[ld]
+    if walls:
+        state.wall_v[ld] += h * _wall_acceleration(state)[ld]
 
 
 def _predict(r: NDArray[np.float64]) -> None:

@@ -155,7 +155,9 @@ def _pair_forces_loop(
     ft_out: NDArray[np.float64],
     overlap_out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled by numba; the tests run it compiled
-    d = x.shape[1]
+    # written with scalars (2D as 3D with z = 0 and w = (0, 0, w_z)) so that
+    # everything stays in registers
+    d3 = x.shape[1] == 3
     hertz = params[P_NORMAL] != 0.0
     kn0 = params[P_KN]
     damp = params[P_DAMP]
@@ -163,67 +165,81 @@ def _pair_forces_loop(
     tang = int(params[P_TANG])
     ktr = params[P_KT]
     gtr = params[P_GT]
-    dx = np.empty(3)
-    n = np.empty(3)
-    u = np.empty(3)
-    ut = np.empty(3)
-    xs = np.empty(3)
-    ft = np.empty(3)
-    li = np.empty(3)
-    lj = np.empty(3)
-    wi = np.zeros(3)
-    wj = np.zeros(3)
+    lx = box_l[0]
+    ly = box_l[1]
+    lz = box_l[2] if d3 else 1.0
+    px = periodic[0] and not lees_edwards
+    py = periodic[1] and not lees_edwards
+    pz = d3 and periodic[2]
     for a in range(pi.shape[0]):
         i = pi[a]
         j = pj[a]
+        dx = x[j, 0] - x[i, 0]
+        dy = x[j, 1] - x[i, 1]
+        dz = x[j, 2] - x[i, 2] if d3 else 0.0
         du0 = 0.0
-        for k in range(d):
-            dx[k] = x[j, k] - x[i, k]
         if lees_edwards:
-            ky = np.round(dx[1] / box_l[1])
-            dx[0] -= ky * le_offset
-            dx[1] -= ky * box_l[1]
+            ky = np.rint(dy / ly)
+            dx -= ky * le_offset
+            dy -= ky * ly
             du0 = -ky * le_velocity
-        for k in range(d):
-            if periodic[k] and not (lees_edwards and k == 1):
-                dx[k] -= box_l[k] * np.round(dx[k] / box_l[k])
-        dist2 = 0.0
-        for k in range(d):
-            dist2 += dx[k] * dx[k]
-        dist = math.sqrt(dist2)
+            if periodic[0]:
+                dx -= lx * np.rint(dx / lx)
+        if px:
+            dx -= lx * np.rint(dx / lx)
+        if py:
+            dy -= ly * np.rint(dy / ly)
+        if pz:
+            dz -= lz * np.rint(dz / lz)
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
         ri = radius[i]
         rj = radius[j]
         ov = ri + rj - dist
         overlap_out[a] = ov
         if ov <= 0.0:
             fn_out[a] = 0.0
-            for k in range(d):
-                ft_out[a, k] = 0.0
-                xi[a, k] = 0.0
+            ft_out[a, 0] = 0.0
+            ft_out[a, 1] = 0.0
+            xi[a, 0] = 0.0
+            xi[a, 1] = 0.0
+            if d3:
+                ft_out[a, 2] = 0.0
+                xi[a, 2] = 0.0
             continue
-        for k in range(d):
-            n[k] = dx[k] / dist
+        nx = dx / dist
+        ny = dy / dist
+        nz = dz / dist
         ai = ri - 0.5 * ov
         aj = -(rj - 0.5 * ov)
-        for k in range(d):
-            li[k] = ai * n[k]
-            lj[k] = aj * n[k]
-        # relative velocity at the contact point
-        if d == 2:
-            u[0] = v[j, 0] + du0 + (-w[j, 0] * lj[1]) - v[i, 0] - (-w[i, 0] * li[1])
-            u[1] = v[j, 1] + w[j, 0] * lj[0] - v[i, 1] - w[i, 0] * li[0]
+        lix = ai * nx
+        liy = ai * ny
+        liz = ai * nz
+        ljx = aj * nx
+        ljy = aj * ny
+        ljz = aj * nz
+        if d3:
+            wix = w[i, 0]
+            wiy = w[i, 1]
+            wiz = w[i, 2]
+            wjx = w[j, 0]
+            wjy = w[j, 1]
+            wjz = w[j, 2]
+            vz = v[j, 2] - v[i, 2]
         else:
-            for k in range(3):
-                wi[k] = w[i, k]
-                wj[k] = w[j, k]
-            u[0] = v[j, 0] + du0 + (wj[1] * lj[2] - wj[2] * lj[1]) - v[i, 0] - (wi[1] * li[2] - wi[2] * li[1])
-            u[1] = v[j, 1] + (wj[2] * lj[0] - wj[0] * lj[2]) - v[i, 1] - (wi[2] * li[0] - wi[0] * li[2])
-            u[2] = v[j, 2] + (wj[0] * lj[1] - wj[1] * lj[0]) - v[i, 2] - (wi[0] * li[1] - wi[1] * li[0])
-        un = 0.0
-        for k in range(d):
-            un += u[k] * n[k]
-        for k in range(d):
-            ut[k] = u[k] - un * n[k]
+            wix = 0.0
+            wiy = 0.0
+            wiz = w[i, 0]
+            wjx = 0.0
+            wjy = 0.0
+            wjz = w[j, 0]
+            vz = 0.0
+        ux = v[j, 0] + du0 + (wjy * ljz - wjz * ljy) - v[i, 0] - (wiy * liz - wiz * liy)
+        uy = v[j, 1] + (wjz * ljx - wjx * ljz) - v[i, 1] - (wiz * lix - wix * liz)
+        uz = vz + (wjx * ljy - wjy * ljx) - (wix * liy - wiy * lix)
+        un = ux * nx + uy * ny + uz * nz
+        utx = ux - un * nx
+        uty = uy - un * ny
+        utz = uz - un * nz
         mi = mass[i]
         mj = mass[j]
         me = mi * mj / (mi + mj)
@@ -239,66 +255,73 @@ def _pair_forces_loop(
             fn = kk * ov * sq - c * un
             kt = ktr * 1.5 * kk * sq
         cap = mu * max(fn, 0.0)
-        for k in range(d):
-            ft[k] = 0.0
-            xs[k] = 0.0
+        ftx = 0.0
+        fty = 0.0
+        ftz = 0.0
+        xsx = 0.0
+        xsy = 0.0
+        xsz = 0.0
         if tang == 1:
-            old2 = 0.0
-            xn = 0.0
-            for k in range(d):
-                old2 += xi[a, k] * xi[a, k]
-                xn += xi[a, k] * n[k]
-            new2 = 0.0
-            for k in range(d):
-                xs[k] = xi[a, k] - xn * n[k]
-                new2 += xs[k] * xs[k]
-            old_len = math.sqrt(old2)
-            new_len = math.sqrt(new2)
+            ox = xi[a, 0]
+            oy = xi[a, 1]
+            oz = xi[a, 2] if d3 else 0.0
+            old_len = math.sqrt(ox * ox + oy * oy + oz * oz)
+            xn = ox * nx + oy * ny + oz * nz
+            xsx = ox - xn * nx
+            xsy = oy - xn * ny
+            xsz = oz - xn * nz
+            new_len = math.sqrt(xsx * xsx + xsy * xsy + xsz * xsz)
             scale = old_len / new_len if new_len > 0.0 else 0.0
             gt = gtr * c
-            mag2 = 0.0
-            for k in range(d):
-                xs[k] = xs[k] * scale + ut[k] * dt
-                ft[k] = -kt * xs[k] - gt * ut[k]
-                mag2 += ft[k] * ft[k]
-            mag = math.sqrt(mag2)
+            xsx = xsx * scale + utx * dt
+            xsy = xsy * scale + uty * dt
+            xsz = xsz * scale + utz * dt
+            ftx = -kt * xsx - gt * utx
+            fty = -kt * xsy - gt * uty
+            ftz = -kt * xsz - gt * utz
+            mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
             if mag > cap:
                 ratio = cap / mag
-                for k in range(d):
-                    ft[k] = ft[k] * ratio
-                    xs[k] = -(ft[k] + gt * ut[k]) / kt
+                ftx = ftx * ratio
+                fty = fty * ratio
+                ftz = ftz * ratio
+                xsx = -(ftx + gt * utx) / kt
+                xsy = -(fty + gt * uty) / kt
+                xsz = -(ftz + gt * utz) / kt
         elif tang == 2:
             gt = gtr * 2.0 * math.sqrt(me * kn0)
-            ut2 = 0.0
-            for k in range(d):
-                ut2 += ut[k] * ut[k]
-            utl = math.sqrt(ut2)
+            utl = math.sqrt(utx * utx + uty * uty + utz * utz)
             if utl > 0.0:
-                mag = min(gt * utl, cap)
-                for k in range(d):
-                    ft[k] = -ut[k] * (mag / utl)
+                q = min(gt * utl, cap) / utl
+                ftx = -utx * q
+                fty = -uty * q
+                ftz = -utz * q
         fn_out[a] = fn
-        for k in range(d):
-            ft_out[a, k] = ft[k]
-            xi[a, k] = xs[k]
-            fk = fn * n[k] + ft[k]
-            force[j, k] += fk
-            force[i, k] -= fk
-        if d == 2:
-            f0 = fn * n[0] + ft[0]
-            f1 = fn * n[1] + ft[1]
-            torque[j, 0] += lj[0] * f1 - lj[1] * f0
-            torque[i, 0] += li[0] * (-f1) - li[1] * (-f0)
+        fx = fn * nx + ftx
+        fy = fn * ny + fty
+        fz = fn * nz + ftz
+        ft_out[a, 0] = ftx
+        ft_out[a, 1] = fty
+        xi[a, 0] = xsx
+        xi[a, 1] = xsy
+        force[j, 0] += fx
+        force[j, 1] += fy
+        force[i, 0] -= fx
+        force[i, 1] -= fy
+        if d3:
+            ft_out[a, 2] = ftz
+            xi[a, 2] = xsz
+            force[j, 2] += fz
+            force[i, 2] -= fz
+            torque[j, 0] += ljy * fz - ljz * fy
+            torque[j, 1] += ljz * fx - ljx * fz
+            torque[j, 2] += ljx * fy - ljy * fx
+            torque[i, 0] -= liy * fz - liz * fy
+            torque[i, 1] -= liz * fx - lix * fz
+            torque[i, 2] -= lix * fy - liy * fx
         else:
-            f0 = fn * n[0] + ft[0]
-            f1 = fn * n[1] + ft[1]
-            f2 = fn * n[2] + ft[2]
-            torque[j, 0] += lj[1] * f2 - lj[2] * f1
-            torque[j, 1] += lj[2] * f0 - lj[0] * f2
-            torque[j, 2] += lj[0] * f1 - lj[1] * f0
-            torque[i, 0] -= li[1] * f2 - li[2] * f1
-            torque[i, 1] -= li[2] * f0 - li[0] * f2
-            torque[i, 2] -= li[0] * f1 - li[1] * f0
+            torque[j, 0] += ljx * fy - ljy * fx
+            torque[i, 0] -= lix * fy - liy * fx
 
 
 def _wall_forces_loop(

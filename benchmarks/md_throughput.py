@@ -1,0 +1,191 @@
+"""MD throughput: particle-steps per second per core in the dense phase.
+
+Packing (the same for contactopt and LAMMPS): a periodic box filled with a
+hexagonal (2D) or face-centred cubic (3D) lattice of pitch 2 R, radii uniform
+in [0.95, 1.05] R, so that about half of the nearest-neighbour pairs overlap
+(a static dense phase, z ~ 3 in 2D and ~ 6 in 3D). Law: Hooke with tangential
+history (``ContactLaw("linear", k_n, e_n=0.2, mu=0.4)``; LAMMPS
+``gran/hooke/history`` with the same k_n, k_t = 2/7 k_n, gamma_n from e_n for the
+mean pair, gamma_t = gamma_n / 2), velocity Verlet, dt = t_c / 50, skin 0.2 R.
+Threads: numba, BLAS and OpenMP are pinned to one thread before anything is
+imported. If ``lmp`` (Debian package ``lammps``) is on the PATH the same
+packing runs there and the ratio is printed; otherwise the absolute figures
+are printed and the peer is reported absent.
+
+Usage: ``python benchmarks/md_throughput.py [--large] [--steps S] [--no-lammps]``
+(``--large`` adds N = 64 000 and 128 000 to the scaling sweep). Writes
+``benchmarks/results/md_throughput.json``.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import re  # noqa: E402
+import shutil  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from contactopt.md.contact_law import ContactLaw, linear_damping_ratio  # noqa: E402
+from contactopt.md.simulation import new_state, run  # noqa: E402
+
+R = 1e-3
+DENSITY = 2600.0
+K_N = 1e4
+E_N = 0.2
+MU = 0.4
+YADE_REF = 1.3e6
+LAMMPS_REF = 9e6
+
+
+def lattice(n_target: int, dim: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Positions, radii and box size of the lattice packing with about ``n_target`` particles."""
+    rng = np.random.default_rng(seed)
+    a = 2.0 * R
+    if dim == 2:
+        nx = max(4, int(round(math.sqrt(n_target / 2.0))))
+        ny = 2 * max(2, int(round(n_target / (2.0 * nx))))
+        i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="xy")
+        x = np.column_stack([(i + 0.5 * (j % 2)).ravel() * a, j.ravel() * a * math.sqrt(3) / 2])
+        box = np.array([nx * a, ny * a * math.sqrt(3) / 2])
+    else:
+        m = max(3, int(round((n_target / 4.0) ** (1.0 / 3.0))))
+        c = a * math.sqrt(2.0)
+        base = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
+        g = np.array(np.meshgrid(np.arange(m), np.arange(m), np.arange(m), indexing="ij")).reshape(3, -1).T
+        x = ((g[:, None, :] + base[None, :, :]).reshape(-1, 3)) * c
+        box = np.full(3, m * c)
+    x = x + rng.uniform(-1e-3, 1e-3, x.shape) * R
+    x = np.mod(x, box)
+    radii = rng.uniform(0.95 * R, 1.05 * R, x.shape[0])
+    return x, radii, box
+
+
+def law() -> ContactLaw:
+    return ContactLaw("linear", K_N, E_N, MU)
+
+
+def ours(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int) -> dict[str, float]:
+    """Time ``steps`` steps of contactopt's MD on the packing (after a warm-up)."""
+    dim = x.shape[1]
+    st = new_state(x, radii, law_pp=law(), density=DENSITY, box=(np.zeros(dim), box), periodic=[True] * dim,
+                   skin=0.2 * R, kernel="numba")
+    run(st, 50, progress_every=0)  # compile and settle
+    rebuilds = st.n_rebuilds
+    t0 = time.perf_counter()
+    run(st, steps, progress_every=0)
+    sec = time.perf_counter() - t0
+    n = x.shape[0]
+    z = 2.0 * np.count_nonzero(st.overlap > 0) / n
+    return {"n": n, "steps": steps, "seconds": sec, "per_step": sec / steps, "particle_steps_per_s": n * steps / sec,
+            "z": z, "rebuilds": st.n_rebuilds - rebuilds, "dt": st.dt}
+
+
+def lammps(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int, dt: float) -> dict[str, float] | None:
+    """Run the same packing in LAMMPS (gran/hooke/history); None if ``lmp`` is absent."""
+    exe = shutil.which("lmp") or shutil.which("lmp_serial")
+    if exe is None:
+        return None
+    n, dim = x.shape
+    vol = math.pi * radii**2 if dim == 2 else 4.0 / 3.0 * math.pi * radii**3
+    mass = DENSITY * vol
+    m_eff = 0.25 * float(np.mean(mass)) * 2.0
+    zeta = linear_damping_ratio(E_N)
+    gamma_n = 2.0 * zeta * math.sqrt(K_N / m_eff)
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / "packing.data"
+        zlo, zhi = (-R * 2, R * 2) if dim == 2 else (0.0, box[2])
+        lines = ["contactopt md_throughput packing", "", f"{n} atoms", "1 atom types", "",
+                 f"0 {float(box[0])!r} xlo xhi", f"0 {float(box[1])!r} ylo yhi", f"{float(zlo)!r} {float(zhi)!r} zlo zhi", "", "Atoms # sphere", ""]
+        # LAMMPS takes density; in 2D it is mass / area when the disk is given with its diameter
+        for k in range(n):
+            rho = mass[k] / vol[k]
+            zc = 0.0 if dim == 2 else x[k, 2]
+            lines.append(f"{k + 1} 1 {2 * radii[k]:.17g} {rho:.17g} {x[k, 0]:.17g} {x[k, 1]:.17g} {zc:.17g}")
+        data.write_text("\n".join(lines) + "\n")
+        script = Path(tmp) / "in.bench"
+        script.write_text("\n".join([
+            "units si", f"dimension {dim}", "atom_style sphere", "boundary p p p" if dim == 3 else "boundary p p p",
+            "comm_modify vel yes", f"read_data {data}",
+            f"pair_style gran/hooke/history {K_N!r} {2.0 / 7.0 * K_N!r} {gamma_n!r} {0.5 * gamma_n!r} {MU} 1",
+            "pair_coeff * *", f"neighbor {0.2 * R!r} bin", "neigh_modify delay 0 every 1 check yes",
+            "fix 1 all nve/sphere" + (" disc" if dim == 2 else ""),
+            *(["fix 2 all enforce2d"] if dim == 2 else []),
+            f"timestep {dt!r}", "thermo 0", "run 50", f"run {steps}",
+        ]) + "\n")
+        env = dict(os.environ, OMP_NUM_THREADS="1")
+        out = subprocess.run([exe, "-in", str(script), "-log", "none"], capture_output=True, text=True, env=env,
+                             cwd=tmp, timeout=3600)
+    if out.returncode != 0:
+        return {"error": (out.stdout + out.stderr)[-800:]}  # type: ignore[dict-item]
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms", out.stdout)
+    sec, nsteps, natoms = float(loops[-1][0]), int(loops[-1][1]), int(loops[-1][2])
+    return {"n": natoms, "steps": nsteps, "seconds": sec, "per_step": sec / nsteps,
+            "particle_steps_per_s": natoms * nsteps / sec}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--large", action="store_true", help="add N = 64000 and 128000 to the scaling sweep")
+    ap.add_argument("--steps", type=int, default=2000, help="timed steps at N = 4000 (fewer at larger N)")
+    ap.add_argument("--no-lammps", action="store_true", help="do not run LAMMPS even if it is installed")
+    args = ap.parse_args(argv)
+    results: dict[str, object] = {"python": sys.version.split()[0], "threads": 1,
+                                  "references": {"yade": YADE_REF, "lammps": LAMMPS_REF}}
+    cases = [("3d_4000", 3, 4000), ("3d_32000", 3, 32000), ("2d_4000", 2, 4000)]
+    main_rows = {}
+    for name, dim, n in cases:
+        x, radii, box = lattice(n, dim)
+        steps = max(100, int(args.steps * 4000 / x.shape[0]))
+        row = ours(x, radii, box, steps)
+        peer = None if args.no_lammps else lammps(x, radii, box, steps, row["dt"])
+        entry: dict[str, object] = {"contactopt": row}
+        line = f"{name:9s} N={row['n']:6d}  contactopt {row['particle_steps_per_s']:.3g} particle-steps/s  (z={row['z']:.2f})"
+        if peer is None:
+            entry["lammps"] = "absent"
+            line += "  | LAMMPS absent"
+        elif "error" in peer:
+            entry["lammps"] = peer
+            line += "  | LAMMPS failed"
+        else:
+            entry["lammps"] = peer
+            ratio = row["particle_steps_per_s"] / peer["particle_steps_per_s"]
+            entry["ratio_to_lammps"] = ratio
+            line += f"  | LAMMPS {peer['particle_steps_per_s']:.3g}  ratio {ratio:.2f}"
+        entry["ratio_to_yade_ref"] = row["particle_steps_per_s"] / YADE_REF
+        entry["ratio_to_lammps_ref"] = row["particle_steps_per_s"] / LAMMPS_REF
+        line += f"  | vs YADE ref {entry['ratio_to_yade_ref']:.2f}, vs LAMMPS ref {entry['ratio_to_lammps_ref']:.2f}"
+        print(line, flush=True)
+        main_rows[name] = entry
+    results["cases"] = main_rows
+    sizes = [1000, 2000, 4000, 8000, 16000, 32000] + ([64000, 128000] if args.large else [])
+    sweep = []
+    print("scaling (3D): N, time per step [ms], time per particle-step [ns]")
+    for n in sizes:
+        x, radii, box = lattice(n, 3)
+        row = ours(x, radii, box, max(50, int(args.steps * 2000 / x.shape[0])))
+        sweep.append({"n": row["n"], "per_step": row["per_step"]})
+        print(f"  {row['n']:7d}  {1e3 * row['per_step']:9.3f}  {1e9 * row['per_step'] / row['n']:7.1f}", flush=True)
+    results["scaling_3d"] = sweep
+    out = Path(__file__).parent / "results" / "md_throughput.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(results, indent=2) + "\n")
+    os.replace(tmp, out)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+"""Binary collisions: restitution and contact duration against the closed forms."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from contactopt.errors import OptionError
+from contactopt.md.contact_law import ContactLaw, contact_time, hertz_damping, hertz_restitution
+from contactopt.md.simulation import new_state, run
+
+R = 1e-3
+V0 = 0.5
+
+
+def collide(law: ContactLaw, integrator: str = "verlet", dim: int = 2, steps_per_contact: int = 400,
+            kernel: str = "auto") -> tuple[float, float]:
+    """Head-on collision of two equal particles; returns (restitution, contact duration)."""
+    x = np.zeros((2, dim))
+    x[1, 0] = 2 * R + 1e-6
+    v = np.zeros((2, dim))
+    v[0, 0], v[1, 0] = V0, -V0
+    probe = new_state(x, [R, R], law_pp=law, velocities=v, box=(-np.ones(dim), np.ones(dim)))
+    m_eff = 0.5 * probe.mass[0]
+    t_c = contact_time(law, m_eff, 0.5 * R, 2 * V0)
+    st = new_state(x, [R, R], law_pp=law, velocities=v, box=(-np.ones(dim), np.ones(dim)),
+                   dt=t_c / steps_per_contact, integrator=integrator, kernel=kernel)
+    times = []
+
+    def watch(s):  # record the contact interval
+        times.append((s.time, s.overlap[0] > 0))
+        return bool(s.overlap[0] < 0 and s.v[0, 0] < 0)
+
+    run(st, 20 * steps_per_contact, until=watch, check_every=1, progress_every=0)
+    on = [t for t, touching in times if touching]
+    e = (st.v[1, 0] - st.v[0, 0]) / (2 * V0)
+    return e, on[-1] - on[0] + st.dt
+
+
+@pytest.mark.parametrize("e_n", [0.2, 0.5, 0.9])
+@pytest.mark.parametrize("integrator", ["verlet", "gear"])
+def test_linear_restitution_and_duration(e_n, integrator):
+    law = ContactLaw("linear", 1e6, e_n, mu=0.0, tangential="none")
+    e, t = collide(law, integrator)
+    assert e == pytest.approx(e_n, rel=0.01)
+    probe_m = 2600.0 * math.pi * R**2
+    assert t == pytest.approx(contact_time(law, 0.5 * probe_m, 0.5 * R, 2 * V0), rel=0.01)
+
+
+@pytest.mark.parametrize("e_n", [0.2, 0.6])
+def test_hertz_restitution(e_n):
+    law = ContactLaw("hertz", 1e9, e_n, mu=0.0, tangential="none")
+    e, _ = collide(law, dim=3)
+    assert e == pytest.approx(e_n, rel=0.01)
+
+
+def test_hertz_elastic_duration():
+    law = ContactLaw("hertz", 1e9, 1.0, mu=0.0, tangential="none")
+    e, t = collide(law, dim=3)
+    assert e == pytest.approx(1.0, rel=1e-3)
+    m = 2600.0 * 4.0 / 3.0 * math.pi * R**3
+    # analytic: 2 int_0^dmax d(delta) / sqrt(v^2 - 4 k delta^(5/2) / (5 m_eff)), done by quadrature
+    k = 4.0 / 3.0 * 1e9 * math.sqrt(0.5 * R)
+    m_eff, v = 0.5 * m, 2 * V0
+    dmax = (5 * m_eff * v**2 / (4 * k)) ** 0.4
+    integral, _ = quad(lambda s: 1.0 / math.sqrt(1.0 - s**2.5), 0.0, 1.0, limit=200)
+    assert t == pytest.approx(2.0 * dmax / v * integral, rel=0.01)
+
+
+def test_unequal_masses_meet_e_n():
+    """Damping from each pair's effective mass: e_n holds for unequal particles too."""
+    law = ContactLaw("linear", 1e6, 0.3, mu=0.0, tangential="none")
+    x = np.array([[0.0, 0.0], [3 * R + 1e-6, 0.0]])
+    v = np.array([[V0, 0.0], [-V0, 0.0]])
+    st = new_state(x, [R, 2 * R], law_pp=law, velocities=v, box=(-np.ones(2), np.ones(2)))
+    st.dt /= 8
+    run(st, 20000, until=lambda s: bool(s.overlap[0] < 0 and s.v[0, 0] < 0), check_every=1, progress_every=0)
+    assert (st.v[1, 0] - st.v[0, 0]) / (2 * V0) == pytest.approx(0.3, rel=0.01)
+
+
+def test_hertz_damping_roundtrip():
+    for e in (0.5, 0.95):
+        assert hertz_restitution(hertz_damping(e)) == pytest.approx(e, abs=1e-8)
+
+
+def test_unstable_step_is_refused():
+    law = ContactLaw("linear", 1e6, 0.5, mu=0.0, tangential="none")
+    with pytest.raises(OptionError, match="unstable for this stiffness"):
+        new_state([[0.0, 0.0], [2.1e-3, 0.0]], [R, R], law_pp=law, dt=1e-3, box=(-np.ones(2), np.ones(2)))
+
+
+def test_bad_law_names():
+    with pytest.raises(OptionError, match="unknown law 'hooke'"):
+        ContactLaw(normal="hooke")
+    with pytest.raises(OptionError, match="e_n: must be in"):
+        ContactLaw(e_n=0.0)
