@@ -970,7 +970,9 @@ def strong_network(
         ``n_strong_contacts``, ``n_strong_wall_contacts``, ``n_particles``
         (particles with a strong contact), ``n_components``,
         ``largest_particles``, ``largest_contacts`` (particles and edges of the
-        largest connected component), ``largest_fraction`` (its share of the
+        largest connected component), ``largest_chain_length`` (its diameter:
+        the most contacts on a shortest path between two of its particles, a
+        two-sweep lower bound, exact on trees), ``largest_fraction`` (its share of the
         strong particle--particle contacts), ``largest_walls`` (names of the
         walls its particles touch through strong contacts), ``largest_extent``
         (bounding-box size of its centres, per axis), ``component_sizes`` (in
@@ -989,17 +991,19 @@ def strong_network(
         "component_sizes": [len(c) for c in comps[:20]],
     }
     if not comps:
-        out.update(largest_particles=0, largest_contacts=0, largest_fraction=float("nan"), largest_walls=[],
-                   largest_extent=[0.0] * network.dim)
+        out.update(largest_particles=0, largest_contacts=0, largest_chain_length=0, largest_fraction=float("nan"),
+                   largest_walls=[], largest_extent=[0.0] * network.dim)
         return out
     big = comps[0]
-    n_edges = g.subgraph(big).number_of_edges()
+    sub = g.subgraph(big)
+    n_edges = sub.number_of_edges()
     nodes = np.fromiter(big, dtype=np.int64)
     in_big = np.isin(pairs[wall, 1], nodes)
     walls = sorted({network.boundaries[b - network.n_particles].name for b in pairs[wall, 0][in_big]})
     xyz = network.positions[nodes]
     out.update(
         largest_particles=len(big), largest_contacts=int(n_edges),
+        largest_chain_length=int(nx.approximation.diameter(sub, seed=0)) if len(big) > 1 else 0,
         largest_fraction=n_edges / max(int((~wall).sum()), 1), largest_walls=walls,
         largest_extent=np.ptp(xyz, axis=0).tolist(),
     )

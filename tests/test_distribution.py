@@ -218,6 +218,22 @@ def test_strong_network_connectivity_on_a_lattice():
     # inclined contacts of a triangular lattice alternate: the strong network spans the whole height
     assert sn["largest_extent"][1] == pytest.approx(np.ptp(net.positions[:, 1]))
     assert sn["n_components"] >= 1 and sn["largest_contacts"] <= sn["n_strong_contacts"]
+    # a chain spanning 6 rows has at least 5 contacts end to end
+    assert 5 <= sn["largest_chain_length"] <= sn["largest_contacts"]
+
+
+def test_strong_network_chain_length_of_a_line():
+    # one horizontal row of 6 disks between two walls, all contacts strong: a chain of 5 contacts
+    from contactopt.bodies import Wall
+    from contactopt.network import ContactNetwork
+
+    pos = np.column_stack([1.0 + 2 * np.arange(6), np.ones(6)])
+    walls = [Wall([0, 0], [1, 0], name="left"), Wall([12, 0], [-1, 0], name="right")]
+    pairs = [[i, i + 1] for i in range(5)] + [[6, 0], [7, 5]]
+    net = ContactNetwork(pos, np.ones(6), pairs, boundaries=walls, forces=np.ones((7, 1)))
+    sn = strong_network(net, force_sample(net))
+    assert sn["largest_chain_length"] == 5 and sn["largest_walls"] == ["left", "right"]
+    assert sn["n_components"] == 1 and sn["largest_extent"] == [10.0, 0.0]
 
 
 def test_mueth_bootstrap_newton_matches_lbfgsb(monkeypatch):

@@ -286,6 +286,7 @@ def format_report(rep: dict[str, Any]) -> str:
         row("  note", ws["message"])
     row("strong network components", f"{sn['n_components']} (largest: {sn['largest_particles']} particles, "
         f"{sn['largest_contacts']} contacts, walls {sn['largest_walls'] or 'none'})")
+    row("longest strong chain (contacts)", f"{sn['largest_chain_length']} (diameter of the largest component)")
     L.append(f"stress (Love-Weber, V = {_num(st['volume'])} from {st['volume_method']})")
     sig = np.asarray(st["sigma"])
     row(f"sigma ({'N/m' if net['dim'] == 2 else 'Pa'}, compression > 0)", "; ".join(" ".join(_num(v, '.4g') for v in r) for r in sig))
