@@ -37,7 +37,7 @@ def rectangle_network(P: float = 2.0, Q: float = 1.0) -> ContactNetwork:
 def _rectangle_expected(net: ContactNetwork, P: float, Q: float) -> tuple[np.ndarray, np.ndarray]:
     lo, hi = np.zeros(net.n_contacts), np.zeros(net.n_contacts)
     n_p = net.n_particles
-    for a, (i, j) in enumerate(net.pairs):
+    for a, i in enumerate(net.pairs[:, 0]):
         vertical = abs(net.normals[a, 1]) > 0.5
         if not vertical:
             lo[a], hi[a] = 0.0, Q

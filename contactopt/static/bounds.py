@@ -286,7 +286,7 @@ def force_bounds(
     contacts: ArrayLike | None = None,
     friction: bool = False,
     method: str = "auto",
-    tol: float = 1e-9,
+    tol: float = 1e-7,
     keep_solutions: bool = False,
 ) -> ForceBounds:
     """Min and max of every normal force over the admissible static solutions.
@@ -303,7 +303,9 @@ def force_bounds(
         See the module docstring; ``"highs"`` needs polyhedral cones.
     tol : float
         Solver feasibility tolerance in scaled units (HiGHS primal/dual
-        feasibility; Clarabel's gap and feasibility tolerances are ``100 tol``).
+        feasibility tolerance, default HiGHS's own 1e-7; 1e-9 made HiGHS call
+        a feasible random network infeasible. Clarabel's gap and feasibility
+        tolerances are ``min(1e-8, tol)``).
     keep_solutions : bool
         Keep every bound-achieving solution in ``report.solutions``.
 

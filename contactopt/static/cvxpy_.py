@@ -41,6 +41,7 @@ dual value ``v`` of the equilibrium constraint is cvxpy's Farkas ray, with
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -176,7 +177,9 @@ def solve(
     prob, r_var, equilibrium = build(problem, formulation, options)
     n = problem.n_contacts * problem.m
     try:
-        prob.solve(solver=solver, **_solver_kwargs(solver, tol, max_iter, options))
+        with warnings.catch_warnings():  # "solution may be inaccurate": the status says so already
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=solver, **_solver_kwargs(solver, tol, max_iter, options))
         name = str(prob.status)
     except cp.error.SolverError as exc:
         name = f"solver_error ({exc})"
