@@ -1,11 +1,13 @@
 """contactopt: contact forces in granular packings.
 
 Static forces on a given contact network (the transfer relaxation of Radjai,
-Roux & Moreau, Chaos 9, 544 (1999), and the equivalent convex programs), their
-indeterminacy, contact dynamics and molecular dynamics that generate networks,
-and the statistics of the force network.
+Roux & Moreau, Chaos 9, 544 (1999), doi:10.1063/1.166428, and the equivalent
+convex programs), their indeterminacy, molecular dynamics that generates
+networks, file formats of the DEM codes, and the statistics of the force
+network. ``contactopt.plotting`` (matplotlib) is imported on demand only.
 """
 
+from . import library
 from .assembly import (
     DofMap,
     body_residuals,
@@ -19,39 +21,65 @@ from .assembly import (
 )
 from .bodies import Cylinder, Wall
 from .detect import detect_contacts, detect_pairs
+from .distribution import (
+    FitResult,
+    ForceSample,
+    compare_models,
+    eq5_beta,
+    eq9_closed_form,
+    eq9_general,
+    fit_exponential_tail,
+    fit_mueth,
+    fit_power_law,
+    fit_two_branch,
+    force_sample,
+    histogram,
+    strong_network,
+    weak_strong,
+)
 from .errors import ContactoptError, FormatError, NetworkError, OptionError
+from .frames import local_basis
+from .io import nearest_admissible, read, static_imbalance, write
+from .io.graph import from_networkx, to_networkx
 from .network import ContactNetwork, PeriodicCell
 from .static import Mechanism, StaticProblem, StaticResult, Status, solve_static
-from .structure import Structure, rattlers, structure
+from .static.bounds import ForceBounds, force_bounds
+from .static.ensemble import Ensemble, sample_forces
+from .static.nullspace import SelfStress, self_stress
+from .stress import StressState, eq8_check, fabric_split, shear_contribution, stress_state, stress_tensor
+from .structure import (
+    Structure,
+    coordination,
+    force_carrying,
+    geometric_contacts,
+    numerical_rank,
+    rattlers,
+    self_stress_basis,
+    structure,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "ContactNetwork",
-    "PeriodicCell",
-    "Wall",
-    "Cylinder",
-    "detect_contacts",
-    "detect_pairs",
-    "equilibrium_matrix",
-    "load_vector",
-    "mass_vector",
-    "delassus",
-    "dof_map",
-    "DofMap",
-    "relative_velocity",
-    "body_residuals",
-    "cell_stress",
-    "structure",
-    "Structure",
-    "rattlers",
-    "solve_static",
-    "StaticProblem",
-    "StaticResult",
-    "Status",
-    "Mechanism",
-    "ContactoptError",
-    "NetworkError",
-    "FormatError",
-    "OptionError",
+    "library",
+    # model
+    "ContactNetwork", "PeriodicCell", "Wall", "Cylinder", "detect_contacts", "detect_pairs", "local_basis",
+    # assembly
+    "equilibrium_matrix", "load_vector", "mass_vector", "delassus", "dof_map", "DofMap",
+    "relative_velocity", "body_residuals", "cell_stress",
+    # counting
+    "structure", "Structure", "numerical_rank", "rattlers", "coordination", "force_carrying",
+    "geometric_contacts", "self_stress_basis",
+    # static forces
+    "solve_static", "StaticProblem", "StaticResult", "Status", "Mechanism", "force_bounds", "ForceBounds",
+    "sample_forces", "Ensemble", "self_stress", "SelfStress",
+    # files
+    "read", "write", "to_networkx", "from_networkx", "static_imbalance", "nearest_admissible",
+    # statistics
+    "force_sample", "ForceSample", "histogram", "FitResult", "fit_exponential_tail", "fit_power_law",
+    "fit_mueth", "fit_two_branch", "compare_models", "weak_strong", "strong_network", "eq5_beta",
+    "eq9_closed_form", "eq9_general", "stress_tensor", "stress_state", "StressState", "eq8_check",
+    "shear_contribution", "fabric_split",
+    # errors
+    "ContactoptError", "NetworkError", "FormatError", "OptionError",
 ]
