@@ -189,3 +189,12 @@ def test_unknown_option_lists_valid_ones():
         solve_static(library.disk_in_corner(), "min_norm", "osqp", options={"warm": True})
     assert set(osqp_.OPTIONS) >= {"eps", "polishing"}
     assert "solver" in cvxpy_.OPTIONS
+
+
+def test_highs_presolve_infeasible_verdict_is_rechecked():
+    """HiGHS presolve calls this feasible-by-construction network infeasible (dependent rows)."""
+    net = library.random_network(n=64, dim=2, seed=9, load="consistent")
+    res = solve_static(net, "feasibility", "highs")
+    assert res.status is Status.SOLVED
+    assert res.info["resolved_without_presolve"] is True
+    assert solve_static(net, "feasibility", "highs", options={"presolve": False}).status is Status.SOLVED

@@ -175,3 +175,12 @@ def test_top_level_export():
         pytest.skip("contactopt.force_bounds is not exported yet (the main developer adds it to __init__)")
     lo, hi = fb(library.disk_four_walls())
     assert np.all(np.isinf(hi)) and lo[0] == pytest.approx(1.0)
+
+
+def test_dependent_equilibrium_rows_are_not_called_infeasible():
+    """Feasible by construction; HiGHS presolve would call it infeasible (highs_ docstring)."""
+    net = library.random_network(n=64, dim=2, seed=9, load="consistent")
+    b = force_bounds(net, contacts=[0, 1, 2])
+    assert b.report.status is Status.SOLVED
+    r0 = np.asarray(net.meta["r0"])[:, 0]
+    assert np.all(b.lo[:3] <= r0[:3] + 1e-7) and np.all(b.hi[:3] >= r0[:3] - 1e-7)

@@ -439,14 +439,24 @@ def test_property_rotation_leaves_the_lp_bounds_unchanged(seed, angle):
 
 
 # --------------------------------------------------------------- larger cases
+LARGE = [(2, False), (2, True), (3, False), (3, True)]
+
+
+def _large_case(dim: int, friction: bool) -> ContactNetwork:
+    return library.random_network(n=64, dim=dim, seed=9, mu=0.5 if friction else 0.0,
+                                  load="consistent", friction_load=friction)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("dim,friction", [(2, False), (2, True), (3, False), (3, True)])
+@pytest.mark.parametrize("dim,friction", LARGE)
 def test_larger_random_networks_all_methods(dim, friction):
-    net = library.random_network(n=64 if dim == 2 else 64, dim=dim, seed=9, mu=0.5 if friction else 0.0,
-                                 load="consistent", friction_load=friction)
+    net = _large_case(dim, friction)
     lo, hi = force_bounds(net, friction=friction)
+    assert np.all(np.isfinite(lo))
     for f in ("feasibility", "min_norm", "nnls"):
         for m in methods(f, dim, friction):
+            if m == "transfer":
+                continue  # below
             res = solve(net, f, m, friction)
             assert_solved(res)
             assert np.all(res.normal >= lo - 1e-5 * res.mean_normal)
@@ -454,11 +464,24 @@ def test_larger_random_networks_all_methods(dim, friction):
 
 
 @pytest.mark.slow
-def test_fig8_lattice_transfer_matches_nnls_qp():
+@pytest.mark.parametrize("dim,friction", LARGE)
+def test_larger_random_networks_transfer(dim, friction):
+    net = _large_case(dim, friction)
+    res = solve(net, "nnls", "transfer", friction)
+    assert_solved(res)
+    lo, hi = force_bounds(net, friction=friction)
+    assert np.all(res.normal >= lo - 1e-5 * res.mean_normal) and np.all(res.normal <= hi + 1e-5 * res.mean_normal)
+
+
+@pytest.mark.slow
+def test_fig8_lattice_nnls_qps_and_transfer():
     net = library.fig8_network(nx=12, ny=12, seed=3)
+    qps = {m: solve(net, "nnls", m, False) for m in ("clarabel", "osqp", "scipy_nnls")}
+    for res in qps.values():
+        assert_solved(res)
+    lo, hi = force_bounds(net)
+    for res in qps.values():
+        assert np.all(res.normal >= lo - 1e-5 * res.mean_normal) and np.all(res.normal <= hi + 1e-5 * res.mean_normal)
     transfer = solve(net, "nnls", "transfer", False)
     assert_solved(transfer)
-    for m in ("clarabel", "osqp", "scipy_nnls"):
-        assert_solved(solve(net, "nnls", m, False))
-    lo, hi = force_bounds(net)
     assert np.all(transfer.normal >= lo - 1e-5) and np.all(transfer.normal <= hi + 1e-5)

@@ -41,8 +41,8 @@ status is infeasible, and a :class:`RuntimeWarning` says so (use
 :func:`contactopt.solve_static` for the mechanism).
 
 Measured (12 x 12 Fig. 8 lattice, frictionless, 383 contacts, 766 bounds, one
-core of this machine): warm-started primal simplex with the shortcuts 1.8 s
-(385 LPs; 382 minima came free); warm-started without the shortcuts 3.1 s;
+core of this machine): warm-started primal simplex with the shortcuts 1.3 s
+(385 LPs; 382 minima came free); warm-started without the shortcuts 3.0 s;
 a fresh HiGHS model per bound (dual simplex from scratch) 16.9 s;
 ``scipy.optimize.linprog(method="highs")`` per bound (scipy has no warm start)
 16.4 s. The dual simplex restarted from the previous basis was 4x slower than
@@ -197,6 +197,8 @@ class _HighsBounds:
         h.setOptionValue("dual_feasibility_tolerance", tol)
         # a new objective leaves the last optimal basis primal feasible: primal simplex restarts from it
         h.setOptionValue("simplex_strategy", 4)
+        # presolve called feasible networks with dependent equilibrium rows infeasible (highs_ docstring)
+        h.setOptionValue("presolve", "off")
         h.passModel(lp)
         self.h = h
         self.n = n

@@ -28,6 +28,15 @@ min(1e-7, tol / 10)`` (option ``eps`` overrides): a per-row violation bound
 in scaled force units, so the per-body residual stays below ``tol`` for
 ``<N> ~ 1``. ``max_iter`` is the simplex iteration cap.
 
+Presolve
+--------
+HiGHS's presolve declared feasible problems infeasible when H has dependent
+equilibrium rows (e.g. ``library.random_network(n=64, seed=9)``, 129 rows of
+rank 112, feasible by construction: "The problem is infeasible" with
+presolve, optimal without). An infeasible verdict is therefore re-checked by a
+solve without presolve (``info["resolved_without_presolve"]``); option
+``presolve=False`` skips presolve from the start.
+
 Recover
 -------
 ``res.x`` are the reactions. linprog's statuses: 0 optimal -> solved, 1
@@ -131,12 +140,19 @@ def solve(
         opts["maxiter"] = int(max_iter)
     res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=problem.H, b_eq=-problem.F, bounds=bounds,
                   method="highs", options=opts)
+    confirmed = False
+    if int(res.status) == 2 and opts["presolve"]:  # presolve's verdict is re-checked (module docstring)
+        opts["presolve"] = False
+        res = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=problem.H, b_eq=-problem.F, bounds=bounds,
+                      method="highs", options=opts)
+        confirmed = True
     status = _STATUS.get(int(res.status), Status.NUMERICAL_ERROR)
     n = problem.n_contacts * problem.m
     x = None if res.x is None else np.asarray(res.x, dtype=float)
     r = x if x is not None and x.size == n and np.all(np.isfinite(x)) else np.zeros(n)
     iters = int(getattr(res, "nit", 0) or 0)
-    info: dict[str, Any] = {"backend_status": int(res.status), "objective_used": name, "eps": eps}
+    info: dict[str, Any] = {"backend_status": int(res.status), "objective_used": name, "eps": eps,
+                            "resolved_without_presolve": confirmed}
     if res.fun is not None and status is Status.SOLVED:
         info["objective"] = float(res.fun)
     if callback is not None:
