@@ -198,3 +198,32 @@ def test_highs_presolve_infeasible_verdict_is_rechecked():
     assert res.status is Status.SOLVED
     assert res.info["resolved_without_presolve"] is True
     assert solve_static(net, "feasibility", "highs", options={"presolve": False}).status is Status.SOLVED
+
+
+@pytest.mark.parametrize("method", ["clarabel", "osqp", "cvxpy"])
+@pytest.mark.parametrize("friction", [False, True])
+def test_nearest_to_an_admissible_reference_returns_it(method, friction):
+    """random_network(load="consistent") stores an admissible r0: the nearest admissible forces are r0."""
+    net = library.random_network(n=9, seed=5, mu=0.5, load="consistent", friction_load=friction)
+    r0 = np.asarray(net.meta["r0"])
+    res = solve_static(net, "nearest", method, friction=friction, options={"reference": r0})
+    assert res.status is Status.SOLVED
+    np.testing.assert_allclose(res.r, r0, atol=1e-5 * np.abs(r0).max())
+
+
+@pytest.mark.parametrize("friction", [False, True])
+def test_min_compliance_agrees_across_backends(friction):
+    # hyperstatic with a bounded self-stress part (square packings minimise to "no self-stress" either way)
+    net = (library.random_network(n=16, seed=0, mu=0.5, load="consistent", friction_load=True) if friction
+           else library.fig8_network(nx=4, ny=4, seed=0))
+    k = np.linspace(1.0, 3.0, net.n_contacts)  # stiffer contacts take more force
+    opts = {"stiffness": k}
+    results = {m: solve_static(net, "min_compliance", m, friction=friction, options=opts)
+               for m in ("clarabel", "osqp", "cvxpy")}
+    ref = results["clarabel"]
+    for m, res in results.items():
+        assert res.status is Status.SOLVED, m
+        np.testing.assert_allclose(res.r, ref.r, atol=1e-4 * np.abs(ref.r).max())
+    # it is not the minimum-norm selection when the stiffnesses differ
+    mn = solve_static(net, "min_norm", "clarabel", friction=friction)
+    assert np.abs(mn.r - ref.r).max() > 1e-3 * np.abs(ref.r).max()
