@@ -278,6 +278,15 @@ def test_null_space_dimension_on_random_networks(seed, dim, friction):
     assert self_stress(net, friction, basis="none").basis is None
 
 
+@pytest.mark.parametrize("friction", [False, True])
+def test_null_space_dimension_matches_structure(friction):
+    from contactopt.structure import structure
+
+    for name in CASES:
+        net = CASES[name]()
+        assert self_stress(net, friction, basis="none").h == structure(net, friction).h, name
+
+
 def test_null_space_drops_tangential_columns_of_frictionless_contacts():
     """mu = 0 contacts' cones span only r_n; with every mu = 0 the frictional count
     equals the frictionless one plus the pure-rotation freedom of nothing: h = h0."""
@@ -405,6 +414,37 @@ def test_property_scaling_the_load_scales_min_norm_forces(seed, c, dim, friction
     assert_solved(a)
     assert b.status is Status.SOLVED
     np.testing.assert_allclose(b.r, c * a.r, atol=1e-4 * c * np.abs(a.r).max())
+
+
+def random_load_case(seed: int, sigma: float) -> ContactNetwork:
+    """A 4 x 4 Fig. 8 lattice under weight plus Gaussian particle loads of size sigma
+    (feasible or not: about half of the seeds are either way)."""
+    net = library.fig8_network(nx=4, ny=4, seed=seed)
+    rng = np.random.default_rng(seed)
+    return net.replace(loads=rng.normal(size=(net.n_particles, 2)) * sigma + [0.0, -1.0])
+
+
+@PROPERTY_SETTINGS
+@given(seed=st.integers(0, 200), sigma=st.floats(0.0, 0.6), c=st.floats(0.05, 20.0))
+def test_property_random_loads_scale_or_stay_infeasible(seed, sigma, c):
+    """Random loads: the verdict is scale invariant, the minimum-norm forces of a feasible
+    load scale with it, and an infeasible one has a certificate."""
+    net = random_load_case(seed, sigma)
+    opts = {"f_ref": 1.0}
+    a = solve(net, "min_norm", "clarabel", False, options=opts)
+    b = solve(_scaled_loads(net, c), "min_norm", "clarabel", False, options=opts)
+    lp = solve(net, "feasibility", "highs", False)
+    assert a.status is b.status is lp.status
+    assert a.status in (Status.SOLVED, Status.INFEASIBLE)
+    if a.status is Status.SOLVED:
+        np.testing.assert_allclose(b.r, c * a.r, atol=1e-4 * c * np.abs(a.r).max())
+    else:
+        check_certificate_here(net, a, False)
+
+
+def test_random_load_cases_cover_both_verdicts():
+    verdicts = {solve(random_load_case(s, 0.3), "feasibility", "highs", False).status for s in range(6)}
+    assert verdicts == {Status.SOLVED, Status.INFEASIBLE}
 
 
 @PROPERTY_SETTINGS
