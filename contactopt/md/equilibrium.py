@@ -7,7 +7,11 @@ Two measures, both dimensionless:
   rotation) counts the particles with at least ``MIN_CONTACTS`` = 2 touching
   contacts: a rattler, free in its cage or sliding along a frictionless wall,
   keeps moving for a long time (and spinning for ever) without changing any
-  contact force; it counts again as soon as it is held by two contacts;
+  contact force; it counts again as soon as it is held by two contacts. In a
+  cylinder with frictionless walls, the rigid rotation of the whole packing
+  about the axis is a free mode that no contact damps (its angular momentum
+  is conserved) and that changes no force: it is subtracted first
+  (``Omega = L_axis / I_axis`` over the held particles);
 * ``residual = max_b max(|F_b|, |tau_b| / R_b) / <N>``: the largest
   per-particle force-balance residual (net force, torque over radius; for a
   loaded wall its net force along its normal) relative to the mean normal
@@ -23,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .forces import elastic_energy
 from .state import WALL_KINDS, MDState
@@ -69,14 +74,29 @@ class StaticCheck:
                 f"tol {self.force_tol:g})")
 
 
+def _without_axial_rotation(state: MDState, held: NDArray[np.bool_]) -> tuple[NDArray[np.float64],
+                                                                           NDArray[np.float64]]:
+    """Velocities and spins of the ``held`` particles less the rigid rotation about the cylinder axis."""
+    a = state.cyl_axis
+    rel = state.x[held] - state.cyl_point
+    perp = rel - np.outer(rel @ a, a)
+    m, inertia = state.mass[held], state.inertia[held]
+    ang = np.sum(m * (np.cross(perp, state.v[held]) @ a)) + np.sum(inertia * (state.w[held] @ a))
+    moment = np.sum(m * np.sum(perp**2, axis=1)) + np.sum(inertia)
+    omega = ang / moment
+    return state.v[held] - omega * np.cross(a, perp), state.w[held] - omega * a
+
+
 def static_check(state: MDState, ke_tol: float = STATIC_KE_TOL, force_tol: float = STATIC_FORCE_TOL) -> StaticCheck:
     """Evaluate the stopping rule of the module docstring on the last force evaluation of ``state``."""
     e_el = elastic_energy(state)
     z = np.bincount(state.pairs[state.overlap > 0].ravel(), minlength=state.n)
     z += np.bincount(state.wall_pairs[state.wall_overlap > 0, 1], minlength=state.n)
     held = z >= MIN_CONTACTS
-    e_k = float(0.5 * np.sum(state.mass[held, None] * state.v[held] ** 2)
-                + 0.5 * np.sum(state.inertia[held, None] * state.w[held] ** 2))
+    v, w = state.v[held], state.w[held]
+    if state.cyl_radius > 0 and state.law_pw.mu == 0.0 and np.any(held):
+        v, w = _without_axial_rotation(state, held)
+    e_k = float(0.5 * np.sum(state.mass[held, None] * v**2) + 0.5 * np.sum(state.inertia[held, None] * w**2))
     ke_ratio = e_k / e_el if e_el > 0 else np.inf
     fn = np.concatenate([state.fn[state.overlap > 0], state.wall_fn[state.wall_overlap > 0]])
     mean_n = float(np.mean(fn)) if fn.size else 0.0
