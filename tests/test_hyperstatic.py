@@ -144,7 +144,11 @@ def test_feasible_random_networks_reach_equilibrium(seed, dim, friction, formula
         assert_solved(solve(net, formulation, method, friction))
 
 
-@pytest.mark.parametrize("seed,dim,friction", RANDOM)
+TRANSFER_RANDOM = [pytest.param(*c, marks=pytest.mark.slow) if c == (1, 3, True) else c for c in RANDOM]
+"""(1, 3, True) takes about 55 000 sweeps (20 s) to reach 1e-6 <N>: slow."""
+
+
+@pytest.mark.parametrize("seed,dim,friction", TRANSFER_RANDOM)
 def test_transfer_on_random_networks(seed, dim, friction):
     assert_solved(solve(random_case(seed, dim, friction), "nnls", "transfer", friction))
 
