@@ -574,7 +574,8 @@ def compiled(name: str) -> Callable[..., Any]:
     if fn is None:
         import numba
 
-        fn = numba.njit(cache=True, nogil=True)(_LOOPS[name])
+        loop: Any = _LOOPS[name]
+        fn = numba.njit(cache=True, nogil=True)(loop)
         _COMPILED[name] = fn
     return fn
 

@@ -366,6 +366,10 @@ class SimpleShear:
     periods: int = 2
     hold_as_loaded: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        if not self.shear_rate > 0:
+            raise OptionError(f"shear_rate: must be positive (flow along +x for y increasing), got {self.shear_rate}")
+
     def initial_state(self, seed: int, kernel: str = "auto", integrator: str = "verlet") -> MDState:
         rng = np.random.default_rng(seed)
         radii = rng.uniform(self.r_min, self.r_max, self.n)

@@ -1,0 +1,117 @@
+"""``contactopt generate PROTOCOL --engine md``: build a packing the way the paper did.
+
+Protocols (:mod:`contactopt.md.protocols`, defaults pinned there):
+``biaxial`` (2D biaxial compression, Figs. 1-2), ``uniaxial`` (3D cylinder
+with a loaded lid, Figs. 3-5), ``shear`` (2D biaxial shear, systems A/B/C,
+Figs. 6-7) and ``simple_shear`` (Lees--Edwards, Fig. 9). Progress (steps,
+kinetic and elastic energy, wall positions, contacts) goes to stderr every
+``--progress`` steps; the final network, with its MD forces and boundary
+kinds and loads, is written by :func:`contactopt.io.write` to ``--out``
+(format from the suffix; default ``PROTOCOL-md-seedS.npz``). With
+``--checkpoint`` the run writes a checkpoint every ``--checkpoint-every``
+steps and on Ctrl-C, and ``--resume`` continues it bit for bit.
+
+``--json`` prints one object with the keys ``protocol``, ``engine``, ``seed``,
+``status`` (static, max_steps, sheared, interrupted, stopped), ``steps``,
+``static_check`` (``ke_ratio``, ``residual``, ``ke_met``, ``force_met``,
+``ke_tol``, ``force_tol``), ``network`` (``n_particles``, ``n_contacts``,
+``dim``), ``records`` (number of networks recorded on the way) and ``out``.
+Exit status 0 on success, 130 when interrupted, 2 on a bad option.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+from typing import Any
+
+HELP = "generate a packing by MD (biaxial, uniaxial, shear, simple_shear)"
+
+ENGINES = ("md",)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("protocol", choices=["biaxial", "uniaxial", "shear", "simple_shear"])
+    p.add_argument("--engine", choices=ENGINES, default="md", help="simulation engine (default md)")
+    p.add_argument("--n", type=int, default=None, help="number of particles (default: the protocol's)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the initial state (default 0)")
+    p.add_argument("--mu", type=float, default=None, help="particle friction (default: the protocol's)")
+    p.add_argument("--system", choices=["A", "B", "C"], default=None, help="shear: the paper's system")
+    p.add_argument("--out", default=None, help="output network file (default PROTOCOL-md-seedS.npz)")
+    p.add_argument("--integrator", choices=["verlet", "gear"], default="verlet")
+    p.add_argument("--kernel", choices=["auto", "numba", "numpy"], default="auto")
+    p.add_argument("--checkpoint", default=None, help="checkpoint file (.npz)")
+    p.add_argument("--checkpoint-every", type=int, default=10000, help="steps between checkpoints")
+    p.add_argument("--resume", action="store_true", help="continue from --checkpoint")
+    p.add_argument("--progress", type=int, default=5000, help="steps between progress lines (0: none)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
+
+
+def _protocol(args: argparse.Namespace) -> Any:
+    from ..md.protocols import PROTOCOLS
+
+    proto = PROTOCOLS[args.protocol]()
+    changes: dict[str, Any] = {}
+    if args.n is not None:
+        changes["n"] = args.n
+    if args.mu is not None:
+        key = {"biaxial": "mu_pp", "uniaxial": "mu", "simple_shear": "mu"}.get(args.protocol)
+        if key is None:
+            proto = replace(proto, prepare=replace(proto.prepare, mu_pp=args.mu))
+        else:
+            changes[key] = args.mu
+    if args.system is not None:
+        if args.protocol != "shear":
+            from ..errors import OptionError
+
+            raise OptionError(f"--system: only for the 'shear' protocol, got protocol {args.protocol!r}")
+        changes["system"] = args.system
+    return replace(proto, **changes) if changes else proto
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import io as cio
+    from ..errors import ContactoptError
+    from ..md.protocols import generate
+
+    try:
+        proto = _protocol(args)
+    except ContactoptError as exc:
+        print(f"contactopt generate: {exc}", file=sys.stderr)
+        return 2
+
+    def show(p: Any) -> None:
+        walls = ", ".join(f"{s:.6g}" for s in p.wall_s)
+        print(f"[{p.phase}] step {p.step}  t={p.time:.5g} s  E_k={p.kinetic:.4g} J  E_el={p.elastic:.4g} J  "
+              f"walls=({walls})  contacts={p.n_contacts}", file=sys.stderr, flush=True)
+
+    try:
+        res = generate(proto, seed=args.seed, kernel=args.kernel, integrator=args.integrator,
+                       checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every if args.checkpoint else 0,
+                       resume=args.resume, callback=show if args.progress else None,
+                       progress_every=args.progress)
+    except ContactoptError as exc:
+        print(f"contactopt generate: {exc}", file=sys.stderr)
+        return 2
+    out = args.out or f"{args.protocol}-md-seed{args.seed}.npz"
+    written = cio.write(res.network, out)
+    net, chk = res.network, res.check
+    summary = {
+        "protocol": args.protocol, "engine": args.engine, "seed": args.seed, "status": res.status,
+        "steps": res.state.step,
+        "static_check": {"ke_ratio": chk.ke_ratio, "residual": chk.residual, "ke_met": chk.ke_met,
+                         "force_met": chk.force_met, "ke_tol": chk.ke_tol, "force_tol": chk.force_tol},
+        "network": {"n_particles": net.n_particles, "n_contacts": net.n_contacts, "dim": net.dim},
+        "records": len(res.records), "out": str(written),
+    }
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{args.protocol} ({args.engine}, seed {args.seed}): {res.status} after {res.state.step} steps")
+        print(f"  {chk.describe()}")
+        print(f"  {net.n_particles} particles, {net.n_contacts} contacts -> {written}")
+        if res.status == "interrupted" and args.checkpoint:
+            print(f"  resume with: contactopt generate {args.protocol} --checkpoint {args.checkpoint} --resume")
+    return 130 if res.status == "interrupted" else 0
