@@ -84,16 +84,23 @@ def init_integrator(state: MDState) -> None:
 def _verlet(state: MDState) -> None:
     dt = state.dt
     h = 0.5 * dt
-    fast = use_numba(state.kernel)
-    d_max2 = None
-    if fast:
+    walls = state.n_walls > 0
+    if use_numba(state.kernel):
         d_max2 = compiled("drift")(state.x, state.v, state.w, state.force, state.torque, state.mass, state.inertia,
                                    dt, state.x_ref)
-    else:
-        state.v += h * state.force / state.mass[:, None]
-        state.w += h * state.torque / state.inertia[:, None]
-        state.x += dt * state.v
-    walls = state.n_walls > 0
+        if walls:
+            compiled("walls_first")(state.wall_kind, state.wall_s, state.wall_v, state.wall_drive_v, state.wall_load,
+                                    state.wall_force, state.wall_drag, state.wall_mass, dt)
+        _advance_shear(state)
+        _forces(state, d_max2)
+        compiled("kick")(state.v, state.w, state.force, state.torque, state.mass, state.inertia, dt)
+        if walls:
+            compiled("walls_second")(state.wall_kind, state.wall_v, state.wall_load, state.wall_force,
+                                     state.wall_drag, state.wall_mass, dt)
+        return
+    state.v += h * state.force / state.mass[:, None]
+    state.w += h * state.torque / state.inertia[:, None]
+    state.x += dt * state.v
     if walls:
         ld = state.wall_kind == _LOADED
         dr = state.wall_kind == _DRIVEN
@@ -102,12 +109,9 @@ def _verlet(state: MDState) -> None:
         state.wall_v[~(ld | dr)] = 0.0
         state.wall_s += dt * state.wall_v
     _advance_shear(state)
-    _forces(state, d_max2)
-    if fast:
-        compiled("kick")(state.v, state.w, state.force, state.torque, state.mass, state.inertia, dt)
-    else:
-        state.v += h * state.force / state.mass[:, None]
-        state.w += h * state.torque / state.inertia[:, None]
+    _forces(state)
+    state.v += h * state.force / state.mass[:, None]
+    state.w += h * state.torque / state.inertia[:, None]
     if walls:
         state.wall_v[ld] += h * _wall_acceleration(state)[ld]
 

@@ -538,6 +538,32 @@ def _kick_loop(
             w[i, k] += h * torque[i, k] / inertia[i]
 
 
+def _walls_first_loop(kind: NDArray[np.int64], s: NDArray[np.float64], v: NDArray[np.float64],
+                      drive_v: NDArray[np.float64], load: NDArray[np.float64], wforce: NDArray[np.float64],
+                      drag: NDArray[np.float64], mass: NDArray[np.float64],
+                      dt: float) -> None:  # pragma: no cover - compiled by numba
+    """First half of a wall's Verlet step (kinds: 0 fixed, 1 driven, 2 loaded)."""
+    h = 0.5 * dt
+    for k in range(s.shape[0]):
+        if kind[k] == 2:
+            v[k] += h * ((load[k] + wforce[k] - drag[k] * v[k]) / mass[k])
+        elif kind[k] == 1:
+            v[k] = drive_v[k]
+        else:
+            v[k] = 0.0
+        s[k] += dt * v[k]
+
+
+def _walls_second_loop(kind: NDArray[np.int64], v: NDArray[np.float64], load: NDArray[np.float64],
+                       wforce: NDArray[np.float64], drag: NDArray[np.float64], mass: NDArray[np.float64],
+                       dt: float) -> None:  # pragma: no cover - compiled by numba
+    """Second half kick of the loaded walls."""
+    h = 0.5 * dt
+    for k in range(v.shape[0]):
+        if kind[k] == 2:
+            v[k] += h * ((load[k] + wforce[k] - drag[k] * v[k]) / mass[k])
+
+
 def _gravity_loop(force: NDArray[np.float64], torque: NDArray[np.float64], mass: NDArray[np.float64],
                   gravity: NDArray[np.float64]) -> None:  # pragma: no cover - compiled by numba
     """Reset forces to ``m g`` and torques to zero."""
@@ -561,7 +587,7 @@ def numba_available() -> bool:
 
 
 _LOOPS = {"pair": _pair_forces_loop, "wall": _wall_forces_loop, "drift": _drift_loop, "kick": _kick_loop,
-          "gravity": _gravity_loop}
+          "gravity": _gravity_loop, "walls_first": _walls_first_loop, "walls_second": _walls_second_loop}
 
 
 def compiled(name: str) -> Callable[..., Any]:

@@ -15,6 +15,8 @@ the offset and its velocity by the shear velocity ``gamma_dot L_1``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
@@ -50,8 +52,8 @@ def needs_rebuild(state: MDState, d_max2: float | None = None) -> bool:
     if d_max2 is None:
         disp = state.x - state.x_ref
         d_max2 = float(np.max(np.sum(disp * disp, axis=1), initial=0.0))
-    d_max = float(np.sqrt(d_max2))
-    ws = float(np.max(np.abs(state.wall_s - state.wall_s_ref), initial=0.0))
+    d_max = math.sqrt(d_max2)
+    ws = float(np.max(np.abs(state.wall_s - state.wall_s_ref))) if state.wall_s.size else 0.0
     return 2.0 * d_max + abs(state.le_ref) >= state.skin or d_max + ws >= state.skin
 
 
