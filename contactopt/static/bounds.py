@@ -50,6 +50,11 @@ the primal one on the same LPs (a cost change keeps the basis primal, not
 dual, feasible), hence ``simplex_strategy = 4``. A 20 x 20 lattice (1069
 contacts) takes 41 s (1071 LPs of about 250 primal simplex pivots each;
 1068 minima free): the cost is the pivots a new objective needs, not setup.
+Clarabel, 3D Coulomb cones (``random_network(n=64, dim=3)``, 144 contacts,
+289 SOCPs): 6.9 s with ``update(q=...)`` against 7.4 s with a fresh solver
+per bound -- the update saves only the setup, the interior-point iterations
+dominate, and interior solutions are never exactly zero, so the ``lo = 0``
+shortcut does not fire.
 """
 
 from __future__ import annotations
