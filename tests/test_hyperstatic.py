@@ -192,6 +192,15 @@ def test_isostatic_cases_give_the_same_forces_from_every_method(name, friction):
         np.testing.assert_allclose(res.r, ref, atol=1e-6 * np.abs(ref).max())
 
 
+@pytest.mark.parametrize("name,friction", ISOSTATIC)
+def test_isostatic_transfer_gives_the_same_forces(name, friction):
+    net = CASES[name]()
+    ref = solve(net, "feasibility", "clarabel", friction)
+    res = solve(net, "nnls", "transfer", friction)
+    assert_solved(res)
+    np.testing.assert_allclose(res.r, ref.r, atol=1e-5 * np.abs(ref.r).max())
+
+
 def test_isostatic_list_is_not_empty():
     assert {"disk_in_corner", "sphere_in_corner"} <= {name for name, _ in ISOSTATIC}
 
@@ -251,12 +260,14 @@ def test_random_hyperstatic_methods_differ_but_stay_inside_bounds(seed, dim, fri
         assert np.abs(results[key].r - vertex).max() > 1e-3 * unit, key
 
 
-def test_transfer_forces_inside_bounds():
-    net = random_case(0, 2, False)
-    res = solve(net, "nnls", "transfer", False)
+@pytest.mark.parametrize("name,friction", HYPERSTATIC)
+def test_transfer_forces_are_admissible_and_inside_the_lp_bounds(name, friction):
+    net = CASES[name]()
+    res = solve(net, "nnls", "transfer", friction)
     assert_solved(res)
-    lo, hi = force_bounds(net)
-    assert np.all(res.normal >= lo - 1e-5) and np.all(res.normal <= hi + 1e-5)
+    lo, hi = force_bounds(net, friction=friction)
+    slack = 1e-5 * max(res.mean_normal, 1.0)
+    assert np.all(res.normal >= lo - slack) and np.all(res.normal <= hi + slack)
 
 
 # ----------------------------------------------------- null-space dimension
