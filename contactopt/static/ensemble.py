@@ -230,6 +230,15 @@ def sample_forces(
     The target is the uniform density on :math:`\\{r : Hr + F = 0, Gr \\ge 0\\}`
     with respect to the Lebesgue measure of its affine hull (module docstring).
 
+    Examples
+    --------
+    A disk in a corner is isostatic: the set is one point.
+
+    >>> from contactopt.library import disk_in_corner
+    >>> ens = sample_forces(disk_in_corner(), n_samples=3)
+    >>> ens.dimension, ens.samples.shape
+    (0, (3, 2, 1))
+
     References
     ----------
     Snoeijer, Vlugt, van Hecke & van Saarloos, Phys. Rev. Lett. 92, 054302
