@@ -66,3 +66,13 @@ def test_bad_checkpoint(tmp_path):
     np.savez(bad, a=np.zeros(3))
     with pytest.raises(FormatError, match="no 'header' entry"):
         load_checkpoint(bad)
+
+
+def test_resume_with_other_parameters_is_refused(tmp_path):
+    from contactopt.errors import OptionError
+
+    ck = tmp_path / "a.npz"
+    generate(BiaxialCompression(n=20, max_compress_steps=200, max_relax_steps=0), seed=1, checkpoint=ck,
+             progress_every=0)
+    with pytest.raises(OptionError, match="with other parameters"):
+        generate(BiaxialCompression(n=20, mu_pp=0.1), seed=1, checkpoint=ck, resume=True)

@@ -28,6 +28,7 @@ kg/m^2, pressure and stiffness in N/m). Scales shared by all protocols:
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Callable, Sequence
@@ -62,6 +63,10 @@ LATTICE_GAP = 0.02
 """Relative gap between neighbouring sites of the initial lattice."""
 COMPRESSION_INERTIAL = 1e-2
 """Inertial number of the compression (sets the wall speed)."""
+SUPPORTED_FRACTION = 0.5
+"""Biaxial compression stops only while the packing carries at least this
+fraction of the top wall's load (so that a collision in the loose phase
+cannot end it)."""
 STATIC_CHECK_EVERY = 200
 """Steps between two evaluations of the stopping rule."""
 
@@ -132,7 +137,8 @@ class BiaxialCompression:
     ``x-`` and ``y-`` fixed, ``y+`` loaded by the constant force ``p W0`` (W0 the
     initial width), ``x+`` driven inwards at the speed of inertial number
     ``inertial``; the compression stops when the stress on ``x+`` reaches that
-    on ``y+`` (``|F_x+| / H >= |F_y+| / W``), then ``x+`` is held fixed and the
+    on ``y+`` (``|F_x+| / H >= |F_y+| / W``) while the packing carries at
+    least ``SUPPORTED_FRACTION`` of the top load, then ``x+`` is held fixed and the
     packing relaxes until the stopping rule holds. Exported: ``y+`` loaded,
     ``x+`` as loaded by its final reaction (``hold_as_loaded``), the others fixed.
     Pressure ``p = 1000`` N/m, density 2600 kg/m^2, linear law with
@@ -195,7 +201,9 @@ class BiaxialCompression:
             p = s.wall_points()
             width = p[kx, 0] - p[wall_index(s, "x-"), 0]
             height = p[ky, 1] - p[wall_index(s, "y-"), 1]
-            return bool(-s.wall_force[kx] / height >= s.wall_load[ky] / width)
+            # the top wall must rest on the packing (not a collision in the loose phase)
+            supported = -s.wall_force[ky] >= SUPPORTED_FRACTION * s.wall_load[ky]
+            return bool(supported and -s.wall_force[kx] / height >= s.wall_load[ky] / width)
 
         return [
             _Phase("compress", self.max_compress_steps, lambda s: None, balanced, 50),
@@ -483,7 +491,15 @@ def generate(
         ``on_snapshot(state)`` every ``snapshot_every`` steps.
     record : bool
         Record networks during shear phases (every ``record_every`` steps of a
-        :class:`BiaxialShear`, every period of a :class:`SimpleShear`).
+        :class:`BiaxialShear`, every period of a :class:`SimpleShear`). Networks
+        recorded before an interruption are not in the checkpoint: write them
+        from ``on_snapshot`` to keep them.
+
+    Raises
+    ------
+    OptionError
+        On ``resume`` without a checkpoint, or with a checkpoint written by
+        a protocol with other parameters.
     """
     from .state import save_checkpoint
 
@@ -491,8 +507,16 @@ def generate(
         if checkpoint is None or not os.path.exists(checkpoint):
             raise OptionError(f"resume: checkpoint {checkpoint!r} does not exist")
         state = load_checkpoint(checkpoint)
+        key = "shear_params" if isinstance(protocol, BiaxialShear) else "params"
+        saved = json.dumps(state.meta.get(key), sort_keys=True)
+        if saved != json.dumps(asdict(protocol), sort_keys=True):
+            raise OptionError(
+                f"resume: checkpoint {checkpoint} was written by a {state.meta.get('protocol')!r} run with other "
+                f"parameters ({saved}); resume with the same protocol and parameters"
+            )
     else:
         state = protocol.initial_state(seed, kernel, integrator)
+    tol = (getattr(protocol, "ke_tol", STATIC_KE_TOL), getattr(protocol, "force_tol", STATIC_FORCE_TOL))
     phases = protocol.phases()
     names = [p.name for p in phases]
     start = names.index(state.phase) if state.phase in names else 0
@@ -517,21 +541,27 @@ def generate(
             remaining = phase.max_steps - state.phase_step
             if phase.block:
                 remaining = min(remaining, phase.block - state.phase_step % phase.block)
-            res = run(state, remaining, until=phase.until, check_every=phase.check_every, callback=callback,
-                      progress_every=progress_every, snapshot_every=1, on_snapshot=snap, checkpoint=checkpoint,
-                      checkpoint_every=checkpoint_every)
-            if res.status in ("stopped", "interrupted"):
-                return ProtocolResult(_final(state, protocol, records), state, res.status, static_check(state),
+            try:
+                res = run(state, remaining, until=phase.until, check_every=phase.check_every, callback=callback,
+                          progress_every=progress_every, snapshot_every=1, on_snapshot=snap, checkpoint=checkpoint,
+                          checkpoint_every=checkpoint_every)
+                stop = res.status
+                if stop not in ("stopped", "interrupted"):
+                    if res.status == "until" or state.phase_step >= phase.max_steps:
+                        if res.status != "until":
+                            status = "max_steps"
+                        break
+                    if phase.after_block is not None:
+                        phase.after_block(state)
+            except KeyboardInterrupt:  # between two runs: the state is whole, keep it
+                stop = "interrupted"
+                if checkpoint is not None:
+                    save_checkpoint(state, checkpoint)
+            if stop in ("stopped", "interrupted"):
+                return ProtocolResult(_final(state, protocol, records), state, stop, static_check(state, *tol),
                                       records)
-            if res.status == "until" or state.phase_step >= phase.max_steps:
-                if res.status != "until":
-                    status = "max_steps"
-                break
-            if phase.after_block is not None:
-                phase.after_block(state)
         if checkpoint is not None:
             save_checkpoint(state, checkpoint)
-    tol = (getattr(protocol, "ke_tol", STATIC_KE_TOL), getattr(protocol, "force_tol", STATIC_FORCE_TOL))
     check = static_check(state, *tol)
     net = _final(state, protocol, records)
     if isinstance(protocol, (BiaxialShear, SimpleShear)):
