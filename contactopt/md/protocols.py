@@ -67,6 +67,8 @@ SUPPORTED_FRACTION = 0.5
 """Biaxial compression stops only while the packing carries at least this
 fraction of the top wall's load (so that a collision in the loose phase
 cannot end it)."""
+HALTED_SPEED = 0.1
+"""... and while the top wall advances at less than this fraction of the compression speed."""
 STATIC_CHECK_EVERY = 200
 """Steps between two evaluations of the stopping rule."""
 
@@ -138,7 +140,9 @@ class BiaxialCompression:
     initial width), ``x+`` driven inwards at the speed of inertial number
     ``inertial``; the compression stops when the stress on ``x+`` reaches that
     on ``y+`` (``|F_x+| / H >= |F_y+| / W``) while the packing carries at
-    least ``SUPPORTED_FRACTION`` of the top load, then ``x+`` is held fixed and the
+    least ``SUPPORTED_FRACTION`` of the top load and the top wall advances at
+    less than ``HALTED_SPEED`` times the compression speed (a jammed packing, not
+    a compaction front), then ``x+`` is held fixed and the
     packing relaxes until the stopping rule holds. Exported: ``y+`` loaded,
     ``x+`` as loaded by its final reaction (``hold_as_loaded``), the others fixed.
     Pressure ``p = 1000`` N/m, density 2600 kg/m^2, linear law with
@@ -201,9 +205,10 @@ class BiaxialCompression:
             p = s.wall_points()
             width = p[kx, 0] - p[wall_index(s, "x-"), 0]
             height = p[ky, 1] - p[wall_index(s, "y-"), 1]
-            # the top wall must rest on the packing (not a collision in the loose phase)
+            # the top wall must rest on a jammed packing: carried, and no longer advancing
             supported = -s.wall_force[ky] >= SUPPORTED_FRACTION * s.wall_load[ky]
-            return bool(supported and -s.wall_force[kx] / height >= s.wall_load[ky] / width)
+            halted = s.wall_v[ky] <= HALTED_SPEED * s.wall_drive_v[kx]
+            return bool(supported and halted and -s.wall_force[kx] / height >= s.wall_load[ky] / width)
 
         return [
             _Phase("compress", self.max_compress_steps, lambda s: None, balanced, 50),
