@@ -326,37 +326,49 @@ def _sqnorm(x: NDArray[np.float64]) -> float:
 
 
 class _Anderson:
-    """Type-II Anderson mixing of the sweep map, with a monotone safeguard."""
+    """Type-II Anderson mixing of the sweep map (memory m).
 
-    def __init__(self, memory: int) -> None:
+    Keeps the last m differences of the sweep outputs ``dG`` and of the
+    fixed-point residuals ``dF`` in circular buffers, and their Gram matrix
+    incrementally (2 m + 1 inner products per iteration, einsum rather than
+    BLAS so that the hot loop does not depend on BLAS threading).
+    """
+
+    def __init__(self, memory: int, n: int) -> None:
         self.memory = memory
-        self.g: list[NDArray[np.float64]] = []
-        self.f: list[NDArray[np.float64]] = []
+        self.dG = np.zeros((memory, n))
+        self.dF = np.zeros((memory, n))
+        self.gram = np.zeros((memory, memory))
+        self.count = 0  # differences stored
+        self.head = 0  # slot of the next difference
+        self.g_prev: NDArray[np.float64] | None = None
+        self.f_prev: NDArray[np.float64] | None = None
         self.accepted = 0
 
     def candidate(self, x: NDArray[np.float64], g: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        """Record ``g = G(x)``; the mixed point (unprojected), or None without history."""
-        self.g.append(g.copy())
-        self.f.append(g - x)
-        if len(self.g) > self.memory + 1:
-            self.g.pop(0)
-            self.f.pop(0)
-        k = len(self.f) - 1
-        if k == 0:
+        """Record ``g = G(x)``; the mixed point (before projection), or None without history."""
+        f = g - x
+        if self.g_prev is None or self.f_prev is None:
+            self.g_prev, self.f_prev = g.copy(), f
             return None
-        dF = [self.f[i + 1] - self.f[i] for i in range(k)]
-        dG = [self.g[i + 1] - self.g[i] for i in range(k)]
-        gram = np.array([[float(np.einsum("i,i->", a, b)) for b in dF] for a in dF])
-        rhs = np.array([float(np.einsum("i,i->", a, self.f[-1])) for a in dF])
-        reg = 1e-12 * max(float(np.trace(gram)), 1e-300)
+        s = self.head
+        np.subtract(g, self.g_prev, out=self.dG[s])
+        np.subtract(f, self.f_prev, out=self.dF[s])
+        self.g_prev, self.f_prev = g.copy(), f
+        self.head = (s + 1) % self.memory
+        self.count = min(self.count + 1, self.memory)
+        k = self.count
+        dots = np.einsum("ij,j->i", self.dF[:k], self.dF[s])
+        self.gram[s, :k] = dots
+        self.gram[:k, s] = dots
+        rhs = np.einsum("ij,j->i", self.dF[:k], f)
+        G = self.gram[:k, :k]
+        reg = 1e-12 * max(float(np.trace(G)), 1e-300)
         try:
-            gamma = np.linalg.solve(gram + reg * np.eye(k), rhs)
+            gamma = np.linalg.solve(G + reg * np.eye(k), rhs)
         except np.linalg.LinAlgError:
             return None
-        out = g.copy()
-        for gi, dg in zip(gamma, dG):
-            out -= gi * dg
-        return out
+        return g - np.einsum("i,ij->j", gamma, self.dG[:k])
 
 
 # ----------------------------------------------------------------- solve
@@ -390,7 +402,7 @@ def solve(
     res = problem.residual(r)
     sweeper = _Sweeper(problem, kern, opts["order"], int(opts["seed"]), bool(opts["reshuffle"]))
     measure = _Measure(problem)
-    accel = _Anderson(int(opts["memory"])) if method == "transfer_accel" else None
+    accel = _Anderson(int(opts["memory"]), r.size) if method == "transfer_accel" else None
     every = 1 if callback is not None else int(opts["check_every"])
     stall = float(opts["stall"])
     hist_it: list[int] = []
