@@ -23,7 +23,11 @@ replacing ``r_a`` by ``x`` changes ``1/2 ||H r + F||^2`` by
 
 and the Gauss--Seidel update is the exact minimiser of ``q`` over the
 contact's cone: :func:`local_cone_qp`. Frictionless (m = 1) it is
-``max(0, r_a - b / ||H_a||^2)``, the paper's Eq. 6-7.
+``max(0, r_a - b / ||H_a||^2)``, the paper's Eq. 6-7. A singular block
+``W`` (dependent columns; ``c`` is then in its range, so ``q`` is bounded on
+the cone but its minimisers are not unique) is solved as the proximal problem
+``q(x) + eps/2 ||x - r_a||^2``, ``eps = 1e-9 trace W``: the minimiser nearest
+the current reaction, optimal for ``q`` to ``eps ||x - r_a||^2``.
 """
 
 from __future__ import annotations
@@ -46,7 +50,8 @@ except ImportError:  # pragma: no cover - exercised on machines without numba
     numba = None  # type: ignore[assignment]
     HAVE_NUMBA = False
 
-_N_SAMPLES = 8  # boundary rays tried as fall-back candidates of the 3D local problem
+_N_SAMPLES = 8  # boundary rays tried as extra candidates of the 3D local problem
+_PROX = 1e-9  # proximal weight (times trace W) used when a local W is singular
 
 
 class Kernels(NamedTuple):
@@ -322,23 +327,38 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
     best = _project(x0, mu)
     fbest = _delta(W, b, x0, best)
     fbest = _take(W, b, x0, mu, np.zeros(m), best, fbest)
+    # candidates are generated with Wq, cq and judged with the true W, b
+    Wq = W
+    cq = c
     step, ok = _solve_small(W, -b)
+    if not ok:  # singular W: proximal regularisation (module docstring)
+        tr = 0.0
+        for i in range(m):
+            tr += W[i, i]
+        Wq = W.copy()
+        for i in range(m):
+            Wq[i, i] += _PROX * tr + 1e-300
+        cq = b.copy()
+        for i in range(m):
+            for j in range(m):
+                cq[i] -= Wq[i, j] * x0[j]
+        step, ok = _solve_small(Wq, -b)
     if ok:
         fbest = _take(W, b, x0, mu, x0 + step, best, fbest)
     if m == 2:
         for sgn in (-1.0, 1.0):
             e[1] = sgn * mu
-            fbest = _take(W, b, x0, mu, _ray(W, c, e), best, fbest)
+            fbest = _take(W, b, x0, mu, _ray(Wq, cq, e), best, fbest)
         return best
     for k in range(_N_SAMPLES):
         phi = 2.0 * np.pi * k / _N_SAMPLES
         e[1] = mu * np.cos(phi)
         e[2] = mu * np.sin(phi)
-        fbest = _take(W, b, x0, mu, _ray(W, c, e), best, fbest)
+        fbest = _take(W, b, x0, mu, _ray(Wq, cq, e), best, fbest)
     w = np.array([-mu * mu, 1.0, 1.0])
-    y0 = _adj_c(W, 0.0, w, c)
-    y1 = _adj_c(W, 1.0, w, c)
-    ym = _adj_c(W, -1.0, w, c)
+    y0 = _adj_c(Wq, 0.0, w, cq)
+    y1 = _adj_c(Wq, 1.0, w, cq)
+    ym = _adj_c(Wq, -1.0, w, cq)
     a1 = 0.5 * (y1 - ym)
     a2 = 0.5 * (y1 + ym) - y0
     coef = np.zeros(5)
@@ -362,10 +382,10 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
     M = np.zeros((3, 3))
     for i in range(n_roots):
         lam = roots[i]
-        M[:, :] = W
+        M[:, :] = Wq
         for k in range(3):
             M[k, k] += lam * w[k]
-        x, ok = _solve_small(M, -c)
+        x, ok = _solve_small(M, -cq)
         if ok:
             fbest = _take(W, b, x0, mu, x, best, fbest)
     return best
