@@ -218,7 +218,11 @@ def transfer_spread(
         R = np.zeros((n_c, m))
         R[:, 0] = rng.uniform(0.0, start_scale * problem.f_ref, n_c)
         starts.append((f"random {k}", R))
-    forces, runs, status, resid, iters = [], [], [], [], []
+    forces: list[NDArray[np.float64]] = []
+    runs: list[tuple[str, str]] = []
+    status: list[Status] = []
+    resid: list[float] = []
+    iters: list[int] = []
     for label, init in starts:
         for j, order in enumerate(orders):
             opts: dict[str, Any] = {"initial": init, "order": order}
