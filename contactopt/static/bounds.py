@@ -22,7 +22,10 @@ new objective leaves the basis primal feasible). ``"clarabel"`` (every cone,
 the default for 3D): one Clarabel solver, the objective replaced by
 ``update(q=...)`` so that the KKT structure and its symbolic factorisation are
 reused (interior-point iterates cannot be warm-started). ``"auto"``: HiGHS
-for polyhedral cones, Clarabel otherwise.
+for polyhedral cones up to ``HIGHS_AUTO_LIMIT`` unknowns, Clarabel otherwise
+(on the 90 x 60 Fig. 8 lattice, 14 551 contacts, two contacts' bounds took
+132 s with HiGHS -- each new objective costs thousands of primal pivots -- and
+5.1 s with Clarabel, both agreeing to 1e-5 relative).
 
 Shortcuts (the fast path): only the contacts in ``contacts`` are solved for;
 every LP solution is a feasible point, so a contact whose normal force is 0
@@ -78,6 +81,8 @@ from .result import Status
 __all__ = ["force_bounds", "ForceBounds", "BoundsReport", "BOUND_METHODS"]
 
 BOUND_METHODS = ("auto", "highs", "clarabel")
+HIGHS_AUTO_LIMIT = 2000
+"""Largest number of unknowns (n_c * m) for which ``method="auto"`` picks HiGHS."""
 
 ZERO_TOL = 1e-9
 """A normal force below ``ZERO_TOL`` (scaled units, i.e. times the load unit)
@@ -350,7 +355,7 @@ def force_bounds(
     problem = network if isinstance(network, StaticProblem) else StaticProblem.from_network(network, friction)
     n_c, m = problem.n_contacts, problem.m
     if method == "auto":
-        method = "highs" if is_polyhedral(problem) else "clarabel"
+        method = "highs" if is_polyhedral(problem) and n_c * m <= HIGHS_AUTO_LIMIT else "clarabel"
     if method == "highs" and not is_polyhedral(problem):
         raise OptionError("force_bounds: method 'highs' solves LPs; 3D Coulomb cones need method 'clarabel'")
     sel = _contacts(contacts, n_c)
