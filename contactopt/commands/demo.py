@@ -106,12 +106,12 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
     mean_n = ref.mean_normal
     finite = np.isfinite(hi)
     width = (hi[finite] - lo[finite]) / mean_n
-    tol_b = 1e-6 * mean_n
-    inside = {
-        name: float(np.mean((res.normal[sample] >= lo - tol_b - res.equilibrium_residual() * mean_n)
-                            & (res.normal[sample] <= hi + tol_b + res.equilibrium_residual() * mean_n)))
-        for name, res in runs.items()
-    }
+    # inside the bounds up to the solution's own accuracy: 1e-6 <N> plus 10x its residual
+    inside = {}
+    for name, res in runs.items():
+        slack = (1e-6 + 10.0 * res.equilibrium_residual()) * mean_n
+        ok = (res.normal[sample] >= lo - slack) & (res.normal[sample] <= hi + slack)
+        inside[name] = float(np.mean(ok))
 
     stats: dict[str, Any] = {}
     samples = {}
@@ -194,7 +194,8 @@ def _markdown(rep: dict[str, Any]) -> str:
         f"{rep['max_force_difference_transfer_vs_clarabel']:.3g} <N>.",
         f"Over all static solutions, the normal forces of {b['n_contacts']} sampled contacts range over "
         f"{_fmt(b['mean_width'])} <N> on average (at most {_fmt(b['max_width'])} <N>; "
-        f"{b['n_unbounded']} unbounded; {b['seconds']:.1f} s); fraction of each solution inside the bounds: "
+        f"{b['n_unbounded']} unbounded; {b['seconds']:.1f} s); fraction of each solution inside the bounds "
+        f"(up to 1e-6 <N> plus 10 times its residual): "
         + ", ".join(f"{k} {v:.3f}" for k, v in b["fraction_inside"].items()) + ".",
         "",
         "## Force distribution (force-carrying contacts)",
