@@ -45,39 +45,45 @@ for large networks).
 
 Accelerated variant (``"transfer_accel"``)
 ------------------------------------------
-Anderson acceleration (type II, memory ``memory``, default 5) of the sweep
+Anderson acceleration (type II, memory ``memory``, default 3) of the sweep
 map ``G``: with ``f_k = G(r_k) - r_k`` and the differences of the last
 iterates, ``gamma = argmin ||f_k - dF gamma||`` and the candidate
 ``P_K(G(r_k) - dG gamma)`` is taken when it lowers ``||H r + F||`` below that
 of ``G(r_k)`` (else ``G(r_k)``): every iterate decreases the NNLS objective.
-Measured on the Fig. 8 network (150 x 100 disks, 40 451 contacts), time to a
-residual 1e-3 <N> from zero forces, natural order, numba, on the 2-core test
-machine (under load; Clarabel ``feasibility`` to 1e-8 took 3.4 s in the same
-session):
 
-=====================================  ==============  ========
-candidate                              sweeps / iters  time (s)
-=====================================  ==============  ========
-plain transfer (omega = 1)             16 900 sweeps   23.9
-projected SOR, omega = 1.5             8 370 sweeps    22.9
-projected SOR, omega = 1.8             7 430 sweeps    11.1
-projected SOR, omega = 1.9             7 870 sweeps    10.7
-projected SOR, omega = 1.95            9 140 sweeps    11.5
-APGD (Nesterov, gradient restart,      see below       see below
-step 1/L, L = 1.02 lambda_max(H^T H))
-GS + CG on the free face, 20 sweeps    840 sweeps +    2.9
-then 50 CG iterations, line search     2 050 CG its
-Anderson, memory 5 (kept)              770 sweeps      see the benchmark
-Anderson, memory 10                    830 sweeps      8.1 (prototype)
-Anderson, memory 20                    1 000 sweeps    25.3 (prototype)
-=====================================  ==============  ========
+Candidates measured on the Fig. 8 network (150 x 100 disks, 40 451 contacts),
+to a residual of 1e-3 <N> from zero forces, natural order, numba, on the
+2-core development machine while other jobs ran (so times vary by up to 2x
+between sessions; Clarabel ``feasibility`` to 1e-8 took 3.4 to 4.5 s in the
+same sessions; ``benchmarks/static_fig8.py`` gives same-run ratios):
 
-APGD suffers from the loaded top wall: one DOF row shared by the 150 top
-contacts gives ``lambda_max(H^T H) = 154`` (a triangular lattice alone has
-6), so its global step ``1/L`` is tiny. The projected face-CG is cut by the
-projection (about 1 400 components clipped and 1 000 active-set changes per
-cycle, line-search steps 1/8 to 1/16). ``benchmarks/static_fig8.py``
-measures the kept method against the others.
+=========================================  =====================  ========
+candidate                                  sweeps / iterations    time (s)
+=========================================  =====================  ========
+plain transfer (omega = 1)                 16 900 sweeps          14 - 24
+projected SOR, omega = 1.5                 8 370 sweeps           (1)
+projected SOR, omega = 1.8                 7 430 sweeps           11.1
+projected SOR, omega = 1.9                 7 870 sweeps           10.7
+projected SOR, omega = 1.95                9 140 sweeps           11.5
+APGD (Nesterov, gradient restart,          3 730 iterations       2.7
+step 1/L, L = 1.02 lambda_max(H^T H))      (2 products each)
+GS + CG on the free face (20 sweeps,       840 sweeps +           2.9
+then 50 CG iterations, line search)        2 050 CG iterations
+Anderson on pairs of sweeps, memory 3      440 x 2 sweeps         1.8
+Anderson on forward+backward sweeps        17 920 x 2 sweeps      73
+Anderson, memory 3 (kept)                  810 sweeps             1.65 - 2.3
+Anderson, memory 5                         790 sweeps             1.76 - 2.5
+=========================================  =====================  ========
+
+(1) 22.9 s in a heavily loaded session: not comparable. Projected SOR only
+halves the sweeps: the projections (10 % of the contacts removed, many
+forces near zero) spoil the linear theory's sqrt speed-up. APGD suffers from
+the loaded top wall: one DOF row shared by the 150 top contacts gives
+``lambda_max(H^T H) = 154`` (the lattice alone has 6), so its global step
+``1/L`` is short. The face-CG hybrid is cut by the projection (about 1 400
+components clipped and 1 000 active-set changes per cycle, line-search steps
+1/8 to 1/16). Anderson's extra cost per sweep is one product ``H r`` for the
+safeguard and ``2 m + 1`` inner products.
 
 References
 ----------
@@ -117,12 +123,12 @@ OPTIONS = {
     "check_every": "sweeps between checks of the stopping rule (default 10; every sweep with a callback)",
     "stall": "a step below stall * <N> ends the run as stalled (default 1e-13)",
     "kernel": "sweep kernels: 'auto' (numba when installed, default), 'numba' or 'python'",
-    "memory": "transfer_accel: Anderson memory (default 5)",
+    "memory": "transfer_accel: Anderson memory (default 3)",
 }
 
 DEFAULTS: dict[str, Any] = {
     "initial": "zeros", "order": "natural", "seed": 0, "reshuffle": True, "stop": "residual",
-    "check_every": 10, "stall": 1e-13, "kernel": "auto", "memory": 5,
+    "check_every": 10, "stall": 1e-13, "kernel": "auto", "memory": 3,
 }
 
 _ORDERS = ("natural", "reversed", "random", "coloring")
@@ -481,11 +487,14 @@ def _accel_step(problem: StaticProblem, sweeper: _Sweeper, accel: _Anderson, r: 
     sweeper(r, res)  # r, res <- G(x), H G(x) + F
     cand = accel.candidate(x, r)
     if cand is not None:
-        cand = problem.project_cone(cand)
+        cand = np.maximum(cand, 0.0) if problem.m == 1 else problem.project_cone(cand)
         rc = problem.residual(cand)
         if _sqnorm(rc) < _sqnorm(res):
             r[:] = cand
             res[:] = rc
             accel.accepted += 1
-    d = (r - x).reshape(-1, problem.m)
-    return float(np.sqrt((d * d).sum(axis=1)).max(initial=0.0))
+    d = r - x
+    if problem.m == 1:
+        return float(np.abs(d).max(initial=0.0))
+    d2 = (d * d).reshape(-1, problem.m).sum(axis=1)
+    return float(np.sqrt(d2.max(initial=0.0)))
