@@ -77,6 +77,7 @@ def worker(method: str, formulation: str, nx: int, ny: int, tol: float, budget: 
         "time": elapsed, "solve_time": res.solve_time, "iterations": res.iterations, "status": res.status.value,
         "residual": res.equilibrium_residual(), "cone_violation": res.cone_violation(),
         "n_contacts": net.n_contacts, "n_disks": net.n_particles, "message": res.message[:200],
+        "loadavg_1min": os.getloadavg()[0],
     }
 
 
@@ -137,12 +138,13 @@ def measure(n_disks: int, budget: float, methods: list[str] | None) -> list[dict
             rec[f"status_{key}"] = r.get("status")
             rec[f"residual_{key}"] = r.get("residual")
             rec[f"message_{key}"] = r.get("message")
+            rec[f"loadavg_{key}"] = r.get("loadavg_1min")
             rec["n_contacts"] = r.get("n_contacts", rec.get("n_contacts"))
             reached = r.get("status") == "solved" and r.get("residual") is not None and r["residual"] <= tol
             rec[f"reached_{key}"] = bool(reached)
             print(f"  {method:15s} {form:12s} tol {key:5s}: {r.get('status'):9s} "
-                  f"{_fmt(r.get('time'))} s, {r.get('iterations')} it, residual {_fmt(r.get('residual'))}",
-                  flush=True)
+                  f"{_fmt(r.get('time'))} s, {r.get('iterations')} it, residual {_fmt(r.get('residual'))}, "
+                  f"load {_fmt(r.get('loadavg_1min'))}", flush=True)
             if tol == TOLS[0] and not reached and r.get("status") in ("timeout", "stopped"):
                 rec["time_1e-08"] = None
                 rec["status_1e-08"] = "skipped (1e-3 not reached in budget)"

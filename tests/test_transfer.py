@@ -281,6 +281,10 @@ def test_option_errors_name_the_problem():
         solve_static(net, method="transfer", options={"memory": 3})
     with pytest.raises(OptionError, match="cannot solve 'feasibility'.*formulation 'nnls'"):
         solve_static(net, method="transfer", formulation="feasibility")
+    with pytest.raises(OptionError, match="'seed' must be an integer, got 'a'"):
+        solve_static(net, method="transfer", options={"order": "random", "seed": "a"})
+    with pytest.raises(OptionError, match="'check_every' must be a positive integer, got 0"):
+        solve_static(net, method="transfer", options={"check_every": 0})
     with pytest.raises(OptionError, match="kernel backend must be 'auto', 'numba' or 'python'"):
         solve_static(net, method="transfer", options={"kernel": "cuda"})
 

@@ -3,7 +3,9 @@
 Every kernel is written once, as plain Python over numpy arrays, and compiled
 with ``numba.njit`` when numba is importable; :func:`kernels` returns either
 the compiled or the plain functions, so both paths run the same arithmetic
-(the tests run both and compare). The plain path is slow for large networks
+(the tests run both and compare). Compiled code is cached on disk (numba's
+``cache=True``): the first compilation of the frictional kernels takes about
+20 s on the development machine, later imports load it in about a second. The plain path is slow for large networks
 except for the frictionless colour-by-colour sweep, which
 :mod:`contactopt.static.transfer` vectorises with numpy instead.
 

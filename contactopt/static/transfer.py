@@ -153,6 +153,10 @@ def _options(options: dict[str, Any], method: str) -> dict[str, Any]:
         val = opts[key]
         if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < 1:
             raise OptionError(f"transfer: option {key!r} must be a positive integer, got {val!r}")
+    if isinstance(opts["seed"], bool) or not isinstance(opts["seed"], (int, np.integer)):
+        raise OptionError(f"transfer: option 'seed' must be an integer, got {opts['seed']!r}")
+    if not isinstance(opts["reshuffle"], (bool, np.bool_)):
+        raise OptionError(f"transfer: option 'reshuffle' must be True or False, got {opts['reshuffle']!r}")
     if not (isinstance(opts["stall"], (int, float)) and opts["stall"] >= 0):
         raise OptionError(f"transfer: option 'stall' must be a number >= 0, got {opts['stall']!r}")
     if "memory" in options and method != "transfer_accel":
