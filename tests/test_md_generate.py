@@ -25,6 +25,23 @@ def test_generate_biaxial_cli(tmp_path, capsys):
     assert np.max(np.abs(body_residuals(net, net.forces))) / net.forces[:, 0].mean() < 5e-3
 
 
+def test_generate_snapshots(tmp_path, capsys):
+    snaps = tmp_path / "snaps"
+    code = main(["generate", "biaxial", "--n", "20", "--seed", "2", "--out", str(tmp_path / "b.json"),
+                 "--snapshots", str(snaps), "--snapshot-every", "1000", "--progress", "0"])
+    assert code == 0
+    files = sorted(snaps.glob("biaxial-*.npz"))
+    assert len(files) >= 2
+    steps = [cio.read(f).meta["md_step"] for f in files]
+    assert steps == sorted(steps) and steps[0] == 1000
+    assert "static" in capsys.readouterr().out
+
+
+def test_snapshot_every_needs_a_folder(capsys):
+    assert main(["generate", "biaxial", "--n", "10", "--snapshot-every", "10"]) == 2
+    assert "--snapshot-every: needs --snapshots DIR" in capsys.readouterr().err
+
+
 def test_generate_rejects_system_for_biaxial(capsys):
     assert main(["generate", "biaxial", "--system", "A", "--n", "10"]) == 2
     assert "--system: only for the 'shear' protocol" in capsys.readouterr().err

@@ -9,7 +9,11 @@ kinetic and elastic energy, wall positions, contacts) goes to stderr every
 kinds and loads, is written by :func:`contactopt.io.write` to ``--out``
 (format from the suffix; default ``PROTOCOL-md-seedS.npz``). With
 ``--checkpoint`` the run writes a checkpoint every ``--checkpoint-every``
-steps and on Ctrl-C, and ``--resume`` continues it bit for bit.
+steps and on Ctrl-C, and ``--resume`` continues it bit for bit (with the same
+protocol options). ``--snapshots DIR`` writes the networks recorded during the
+shear protocols, and with ``--snapshot-every K`` the network every K steps
+(not for ``simple_shear``, whose networks exist only at whole Lees--Edwards
+periods), as ``DIR/PROTOCOL-STEP.npz``.
 
 ``--json`` prints one object with the keys ``protocol``, ``engine``, ``seed``,
 ``status`` (static, max_steps, sheared, interrupted, stopped), ``steps``,
@@ -25,6 +29,7 @@ import argparse
 import json
 import sys
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 HELP = "generate a packing by MD (biaxial, uniaxial, shear, simple_shear)"
@@ -46,6 +51,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--checkpoint-every", type=int, default=10000, help="steps between checkpoints")
     p.add_argument("--resume", action="store_true", help="continue from --checkpoint")
     p.add_argument("--progress", type=int, default=5000, help="steps between progress lines (0: none)")
+    p.add_argument("--snapshots", default=None, metavar="DIR", help="write recorded / periodic networks here")
+    p.add_argument("--snapshot-every", type=int, default=0, metavar="K", help="also write the network every K steps")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
 
 
@@ -73,14 +80,25 @@ def _protocol(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     from .. import io as cio
-    from ..errors import ContactoptError
+    from ..errors import ContactoptError, OptionError
+    from ..md.export import to_network
     from ..md.protocols import generate
 
     try:
         proto = _protocol(args)
+        if args.snapshot_every and (args.snapshots is None or args.protocol == "simple_shear"):
+            raise OptionError("--snapshot-every: needs --snapshots DIR, and is not available for simple_shear "
+                              "(its networks exist only at whole Lees-Edwards periods; they are recorded)")
     except ContactoptError as exc:
         print(f"contactopt generate: {exc}", file=sys.stderr)
         return 2
+    snap_dir = Path(args.snapshots) if args.snapshots else None
+    if snap_dir is not None:
+        snap_dir.mkdir(parents=True, exist_ok=True)
+
+    def write_snapshot(state: Any) -> None:
+        assert snap_dir is not None
+        cio.write(to_network(state, proto.hold_as_loaded), snap_dir / f"{args.protocol}-{state.step:09d}.npz")
 
     def show(p: Any) -> None:
         walls = ", ".join(f"{s:.6g}" for s in p.wall_s)
@@ -91,10 +109,14 @@ def run(args: argparse.Namespace) -> int:
         res = generate(proto, seed=args.seed, kernel=args.kernel, integrator=args.integrator,
                        checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every if args.checkpoint else 0,
                        resume=args.resume, callback=show if args.progress else None,
-                       progress_every=args.progress)
+                       progress_every=args.progress, snapshot_every=args.snapshot_every,
+                       on_snapshot=write_snapshot if args.snapshot_every else None)
     except ContactoptError as exc:
         print(f"contactopt generate: {exc}", file=sys.stderr)
         return 2
+    if snap_dir is not None:
+        for net in res.records:
+            cio.write(net, snap_dir / f"{args.protocol}-record-{int(net.meta['md_step']):09d}.npz")
     out = args.out or f"{args.protocol}-md-seed{args.seed}.npz"
     written = cio.write(res.network, out)
     net, chk = res.network, res.check
