@@ -315,8 +315,8 @@ class BiaxialShear:
     system: str = "B"
     n: int = 3000
     strain_rate: float = 2.0
-    max_strain: float = 0.05
-    record_every: int = 2000
+    max_strain: float = 0.1
+    record_every: int = 250
     prepare: BiaxialCompression = field(default_factory=lambda: BiaxialCompression(n=3000, ke_tol=1e-4,
                                                                                    force_tol=1e-2))
     hold_as_loaded: tuple[str, ...] = ("x+",)
