@@ -10,7 +10,7 @@ A boundary body has ``d`` translational DOFs (walls do not rotate). Each DOF is
 The wall normal points *into the domain*, i.e. from the wall towards the
 particles it touches. A contact between a boundary body ``i`` and a particle
 ``j`` therefore has the normal of the wall (planar) or the inward radial
-direction (cylinder), pointing from ``i`` to ``j`` as DESIGN.md section 2 asks.
+direction (cylinder), pointing from ``i`` to ``j`` as docs/design.md section 2 asks.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from types import ModuleType
 
 __all__ = ["main"]
 
-COMMANDS = ("demo", "solve", "analyse", "convert", "generate", "reproduce", "compare")
+COMMANDS = ("demo", "solve", "analyse", "convert", "generate", "compare")
 
 
 def _load(name: str) -> ModuleType | None:

@@ -48,7 +48,7 @@ The weak share of the pressure for Eq. 3 is
     = \\frac{1}{1 + (2-\\alpha)(1+\\beta)/\\beta^2},
 
 which on the curve of Eq. 5 equals the paper's Eq. 9,
-``1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)`` (DESIGN.md section 6).
+``1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)`` (docs/design.md section 6).
 
 Model comparison: Akaike's criterion ``AIC = 2 k - 2 ln L`` (k free
 parameters) of the unbinned likelihood on the same contacts (``x >= x_min``)

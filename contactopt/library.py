@@ -45,7 +45,7 @@ FIG8_DEFAULTS: dict[str, Any] = {
     "density": 2600.0,
     "force_per_disk": 1.0,
 }
-"""The Fig. 8 protocol defaults of DESIGN.md section 6 (pinned here): lattice rows
+"""The Fig. 8 protocol defaults of docs/design.md section 6 (pinned here): lattice rows
 parallel to the loaded wall, 150 x 100 equal disks, bottom/left/right walls
 fixed, top wall free to move vertically under a constant downward force
 (``force_per_disk`` newtons per disk of the top row), 10 % of the

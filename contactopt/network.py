@@ -1,6 +1,6 @@
 """The contact network: particles, boundary bodies, contacts, loads, periodic cell.
 
-Conventions (DESIGN.md section 2, written once here)
+Conventions (docs/design.md section 2, written once here)
 ----------------------------------------------------
 * ``d = 2`` or ``3``; SI units; compression positive.
 * Bodies are indexed ``0 .. n_particles-1`` (particles), then
@@ -335,7 +335,7 @@ class ContactNetwork:
 
     def lever_arms(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Branch vectors ``(l_i, l_j)`` from each body's centre to the contact
-        point (DESIGN.md section 2); ``l_i`` is zero for boundary bodies, which
+        point (docs/design.md section 2); ``l_i`` is zero for boundary bodies, which
         do not rotate."""
         j = self.pairs[:, 1]
         l_j = self.points - self.positions[j]

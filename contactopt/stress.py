@@ -13,7 +13,7 @@ particle centre, which is ``x_j - c_a`` up to half the overlap),
 
     \\sigma = \\frac{1}{V} \\operatorname{sym} \\sum_a f_a \\otimes l_a,
 
-compression positive (DESIGN.md section 2). Wall contacts are included: the
+compression positive (docs/design.md section 2). Wall contacts are included: the
 sum is then the stress of the particles averaged over the region bounded by
 the walls, which is the ``V`` used. The skew part (zero at equilibrium
 without external torques) is reported as ``asymmetry``. In a periodic cell

@@ -1,7 +1,7 @@
 """Equilibrium matrix H, load vector, Delassus operator and the periodic cell rows.
 
 Every check computes the reference independently of contactopt.assembly: contact
-geometry from the centres, tangents from the DESIGN.md section 2 definition,
+geometry from the centres, tangents from the docs/design.md section 2 definition,
 rigid-body kinematics with exact rotation matrices.
 """
 
@@ -35,7 +35,7 @@ from contactopt.library import random_network
 
 
 def tangents(n: np.ndarray) -> np.ndarray:
-    """Tangent rows (n_c, d-1, d) straight from DESIGN.md section 2."""
+    """Tangent rows (n_c, d-1, d) straight from docs/design.md section 2."""
     n_c, d = n.shape
     if d == 2:
         return np.stack([-n[:, 1], n[:, 0]], axis=1)[:, None, :]

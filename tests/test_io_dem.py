@@ -441,7 +441,7 @@ def test_fresh_dem_packing_is_a_static_problem(case: str, record_property: pytes
 @pytest.mark.parametrize("case", ["lammps_2d_N500", "liggghts_3d_N500", "yade_3d_N500"])
 def test_min_compliance_against_file_forces(case: str, record_property: pytest.RecordProperty) -> None:
     """Minimum-compliance forces with the DEM stiffness k_n (params.json) are in
-    equilibrium; they differ from the file's forces by a self-stress (DESIGN.md
+    equilibrium; they differ from the file's forces by a self-stress (docs/design.md
     section 3), whose size is measured and reported, not asserted away."""
     from contactopt.assembly import equilibrium_matrix, load_vector
     from contactopt.static import solve_static

@@ -142,7 +142,27 @@ def test_truncated_csv(tmp_path: Path) -> None:
     p = d / "contacts_raw.csv"
     text = p.read_text()
     p.write_text(text[: len(text) - 30])
-    with pytest.raises(FormatError, match=r"contacts_raw\.csv: line 949: \d fields, expected 6 .*truncated"):
+    with pytest.raises(FormatError, match=r"contacts_raw\.csv: line 949: .*truncated"):
+        read(d)
+
+
+def test_csv_cut_inside_the_last_number(tmp_path: Path) -> None:
+    # every field is still present, only the last number is shorter: caught by the missing line end
+    d = _copy("yade_3d_N500", tmp_path)
+    p = d / "contacts_raw.csv"
+    text = p.read_text()
+    p.write_text(text[: len(text) - 3])
+    with pytest.raises(FormatError, match=r"contacts_raw\.csv: line \d+: the last line has no line end"):
+        read(d)
+
+
+def test_csv_rows_with_a_missing_field(tmp_path: Path) -> None:
+    d = _copy("yade_3d_N500", tmp_path)
+    p = d / "contacts_raw.csv"
+    lines = p.read_text().splitlines()
+    lines[5] = ",".join(lines[5].split(",")[:-1])
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(FormatError, match=r"contacts_raw\.csv: line 6: 5 fields, expected 6"):
         read(d)
 
 

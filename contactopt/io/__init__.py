@@ -26,7 +26,7 @@ format             read   write  files (module)
 =================  =====  =====  ==========================================================
 
 Readers of DEM exports (lammps, liggghts, lmgc90, yade) convert each code's
-sign and frame conventions to contactopt's (DESIGN.md section 2; each module
+sign and frame conventions to contactopt's (docs/design.md section 2; each module
 docstring says how), keep the file's normal and tangential forces in
 ``network.forces``, and set the default load that makes the packing a static
 problem: a periodic cell gets the mean stress of the file's forces, a loaded

@@ -6,7 +6,7 @@ two bodies as the file lists them, the normal force, and the tangential force
 on the *second* listed body (global vector, or local component in 2D). This
 module then
 
-* orders each pair as DESIGN.md section 2 asks (particles ``i < j``, a
+* orders each pair as docs/design.md section 2 asks (particles ``i < j``, a
   boundary body first); swapping a pair reverses the force on j, so a global
   tangential vector changes sign and a 2D local component does not (``n`` and
   ``t`` both flip);

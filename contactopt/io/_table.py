@@ -1,8 +1,9 @@
 """Comma-separated tables with a header line (the CSV-based formats).
 
 :func:`read_table` checks the header against the columns a format requires
-and allows, then parses every row: a row with the wrong number of fields (a
-truncated file ends mid-row), a non-number in a numeric column, or a NaN is a
+and allows, then parses every row: a row with the wrong number of fields or a
+last line without a line end (a truncated file ends mid-row), a non-number in
+a numeric column, or a NaN is a
 :class:`~contactopt.errors.FormatError` naming the file, the line and the
 column. Lines starting with ``#`` are comments.
 """
@@ -76,11 +77,15 @@ def read_table(path: Path, required: Iterable[str], optional: Iterable[str] = ()
     """
     req, opt, txt = list(required), set(optional), set(text)
     try:
-        raw = path.read_text(encoding="utf-8").splitlines()
+        whole = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise FormatError(f"{path}: no such file") from None
     except UnicodeDecodeError:
         raise FormatError(f"{path}: not a text file; expected a CSV {what}") from None
+    raw = whole.splitlines()
+    if whole and not whole.endswith("\n"):
+        raise FormatError(f"{path}: line {len(raw)}: the last line has no line end, so the file is truncated "
+                          "(tables are written line by line; add a final newline if the file is complete)")
     comments: list[str] = []
     k = 0
     while k < len(raw) and (not raw[k].strip() or raw[k].startswith("#")):

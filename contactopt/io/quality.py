@@ -2,7 +2,7 @@
 
 DEM and CD codes export relaxed packings whose forces are near-static, not
 exactly static. :func:`static_imbalance` measures the per-body equilibrium
-residual of the forces a network carries, in the units of DESIGN.md section 2:
+residual of the forces a network carries, in the units of docs/design.md section 2:
 per body ``max(|f|, |tau| / R) / <N>``, with ``f`` and ``tau`` the net force and
 torque (contact forces plus external loads) and ``<N>`` the mean normal force
 over the force-carrying contacts. :func:`nearest_admissible` gives the

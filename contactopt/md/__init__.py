@@ -1,10 +1,10 @@
-"""Molecular dynamics of soft disks and spheres (DESIGN.md section 5).
+"""Molecular dynamics of soft disks and spheres (docs/design.md section 5).
 
 The paper's MD side: soft particles with a repulsive contact law and
 (regularised) Coulomb friction, used to build static and sheared packings
 whose contact networks are then analysed and re-solved.
 
-Conventions (DESIGN.md section 2)
+Conventions (docs/design.md section 2)
 ---------------------------------
 * Arrays: positions ``x`` and velocities ``v`` (n, d); spins ``w`` (n, 1) in
   2D, (n, 3) in 3D; the Verlet list ``pairs`` (n_pairs, 2) with i < j.

@@ -1,6 +1,6 @@
 """Soft-contact force laws for the MD engine.
 
-Conventions (DESIGN.md section 2)
+Conventions (docs/design.md section 2)
 ---------------------------------
 For a contact between bodies i and j the unit normal ``n`` points from i to j,
 the overlap is ``delta = R_i + R_j - |x_j - x_i| > 0`` (wall: ``R_j`` minus the

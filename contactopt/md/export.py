@@ -2,7 +2,7 @@
 
 Contacts are the touching pairs (overlap > 0) of the last force evaluation:
 particle pairs ``(i, j)``, i < j, then (boundary, particle) pairs with the
-boundary body first (walls in order, then the cylinder), as DESIGN.md
+boundary body first (walls in order, then the cylinder), as docs/design.md
 section 2 orders them. ``forces`` holds the local reactions
 ``r = (r_n, r_t...)`` in the basis of :func:`contactopt.frames.local_basis`:
 ``r_n = f . n`` and ``r_t = f . t_k`` with ``f`` the MD force on j (elastic plus

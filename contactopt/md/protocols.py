@@ -1,7 +1,7 @@
 """The paper's MD protocols, seeded and restartable, with their defaults pinned here.
 
 Every protocol is a frozen dataclass whose field defaults are the pinned
-values (DESIGN.md section 6 lists what the paper leaves open); its docstring
+values (docs/design.md section 6 lists what the paper leaves open); its docstring
 says where each comes from. :func:`generate` runs one from a seed, or resumes
 it from a checkpoint, and returns a :class:`ProtocolResult` with the final
 :class:`contactopt.ContactNetwork` (forces, boundary kinds and loads), the
@@ -222,7 +222,7 @@ class UniaxialCompression:
     """3D uniaxial compression in a cylinder (paper Figs. 3-5).
 
     4000 spheres, mu = 0.4 (or 0.1), constant load on the upper lid (paper).
-    Pinned here (DESIGN.md section 6): cylinder 20 mean diameters wide, e_n =
+    Pinned here (docs/design.md section 6): cylinder 20 mean diameters wide, e_n =
     0.2, wall friction 0, no gravity; radii uniform in [3.7, 7.5] mm as in 2D;
     pressure on the lid 1e4 Pa, density 2600 kg/m^3, linear law with
     ``k_n = kappa p d``; bottom ``z-`` fixed, lid ``z+`` loaded by ``p pi R_c^2``

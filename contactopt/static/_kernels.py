@@ -15,7 +15,7 @@ Data layout
 component k of contact a). ``res = H r + F`` is kept up to date: a change
 ``dr`` of contact a adds ``H_a dr`` to it.
 
-Local problem of one contact (DESIGN.md section 3)
+Local problem of one contact (docs/design.md section 3)
 --------------------------------------------------
 With ``W = H_a^T H_a`` (m x m), ``b = H_a^T res`` and the current ``r_a``,
 replacing ``r_a`` by ``x`` changes ``1/2 ||H r + F||^2`` by

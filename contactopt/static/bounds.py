@@ -10,7 +10,7 @@ For every selected contact ``a``
     \\qquad \\text{s.t.}\\quad H r + F = 0,\\; r_b \\in K_b \\;\\forall b,
 
 an LP for polyhedral cones (frictionless, 2D Coulomb) and a second-order cone
-program for 3D Coulomb cones (DESIGN.md section 3, "bounds"). The feasible set
+program for 3D Coulomb cones (docs/design.md section 3, "bounds"). The feasible set
 is the same for every contact; only the objective changes.
 
 Methods

@@ -5,7 +5,7 @@ Build
 ``scipy.optimize.nnls(A, b)`` solves ``min ||A x - b||_2, x >= 0`` by the
 Lawson--Hanson active-set method. With ``A = H`` (scaled, dense), ``b = -F``
 and ``x = r`` this is exactly the frictionless NNLS ``min 1/2 ||H r + F||^2,
-r >= 0`` (DESIGN.md section 3). It is exact to round-off (an active-set method
+r >= 0`` (docs/design.md section 3). It is exact to round-off (an active-set method
 terminates at the optimum), so it is a reference for the iterative methods on
 small problems. Only the frictionless NNLS fits this form: the Coulomb cones
 are not a sign constraint, and the constrained formulations are not least

@@ -10,7 +10,7 @@ With ``H_S`` the columns of H in that span ``S``,
 
 .. math::  h = \\dim \\ker H_S = |S| - \\operatorname{rank}(H_S),
 
-the degree of force indeterminacy (DESIGN.md section 2; equal to
+the degree of force indeterminacy (docs/design.md section 2; equal to
 :attr:`contactopt.Structure.h` when no column is dropped). The admissible force
 set ``{r in K : H r + F = 0}`` is a polytope/convex set of dimension at most
 ``h``; contacts forced to zero in every solution lower it (see

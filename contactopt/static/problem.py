@@ -9,7 +9,7 @@ Static equilibrium on the free DOFs of a contact network,
 with ``K_a = {r_n >= 0}`` (frictionless, ``m = 1``) or the Coulomb cone
 ``K_a = {||r_t|| <= mu_a r_n}`` (frictional, ``m = d``).
 
-Scaling (DESIGN.md section 2): the solvers see ``Ht = D H`` and ``Ft = D F /
+Scaling (docs/design.md section 2): the solvers see ``Ht = D H`` and ``Ft = D F /
 f_ref``, unknowns ``rt = r / f_ref``, where ``D`` divides every row by its
 :attr:`DofMap.scale` (1 for translations, the particle radius for rotations, the
 cell length for strain rows) and ``f_ref`` is a reference force: the load per

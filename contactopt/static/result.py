@@ -42,7 +42,7 @@ class Mechanism:
     velocities, loaded boundary DOFs, cell strain rates) with ``H^T v`` in the
     dual cone -- every contact opens, or slides admissibly -- and ``F . v > 0``:
     the loads do positive work along it. The NNLS residual ``v = H r* + F`` is
-    one (DESIGN.md section 3).
+    one (docs/design.md section 3).
 
     Attributes
     ----------

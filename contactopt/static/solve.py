@@ -1,6 +1,6 @@
 """The front door for static forces: :func:`solve_static`.
 
-Formulations (DESIGN.md section 3; ``K`` the cone of each contact)
+Formulations (docs/design.md section 3; ``K`` the cone of each contact)
 ------------------------------------------------------------------
 ``"nnls"``
     ``min 1/2 ||H r + F||^2`` over ``r in K``: zero at a static solution,

@@ -2,7 +2,7 @@
 
 Formulation
 -----------
-Radjai, Roux & Moreau (1999), Eq. 6-7, read as in DESIGN.md section 3: sweep
+Radjai, Roux & Moreau (1999), Eq. 6-7, read as in docs/design.md section 3: sweep
 over the contacts and replace each normal force by
 
 .. math::  N_a \\leftarrow \\max\\Big(0,\\; N_a - \\frac{H_a^T (H N + F)}{\\|H_a\\|^2}\\Big),
