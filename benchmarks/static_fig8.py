@@ -15,6 +15,10 @@ loaded from cache) in each worker before timing. Iterative methods that
 take a callback (the transfer family) are stopped at the budget by it
 (status ``stopped``); others are killed at the budget.
 
+Timings on a shared machine are noisy (CPU steal from neighbouring jobs
+can triple a run; the 1-minute load average of each run is recorded):
+``--repeat N`` keeps the best of N runs and records all of them.
+
 A size sweep follows (``--sizes``, number of disks; default 1000 and 4000,
 the paper's 15 000 being the main table; 60 000 is possible with
 ``--sizes 1000,4000,15000,60000``), printing each method's time and its
@@ -86,7 +90,7 @@ def run_worker(method: str, formulation: str, nx: int, ny: int, tol: float, budg
     cmd = [sys.executable, __file__, "--worker", method, formulation, str(nx), str(ny), repr(tol), repr(budget)]
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     try:
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=budget + 60, env=env)
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=budget + 30, env=env)
     except subprocess.TimeoutExpired:
         return {"status": "timeout", "time": None, "message": f"killed after the {budget:g} s budget"}
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
@@ -118,7 +122,8 @@ def candidates(nx: int, ny: int) -> list[tuple[str, str, str | None]]:
 
 
 # ------------------------------------------------------------------ driver
-def measure(n_disks: int, budget: float, methods: list[str] | None) -> list[dict[str, Any]]:
+def measure(n_disks: int, budget: float, methods: list[str] | None, repeat: int = 1) -> list[dict[str, Any]]:
+    """Records of every method and formulation at one size (best time of ``repeat`` runs)."""
     nx, ny = grid(n_disks) if n_disks != 15000 else (150, 100)
     records = []
     for method, form, reason in candidates(nx, ny):
@@ -131,8 +136,11 @@ def measure(n_disks: int, budget: float, methods: list[str] | None) -> list[dict
             print(f"  {method:15s} {form:12s} skipped: {reason[:90]}", flush=True)
             continue
         for tol in TOLS:
-            r = run_worker(method, form, nx, ny, tol, budget)
+            tries = [run_worker(method, form, nx, ny, tol, budget) for _ in range(repeat)]
+            timed = [t for t in tries if t.get("time") is not None]
+            r = min(timed, key=lambda t: t["time"]) if timed else tries[0]
             key = f"{tol:g}"
+            rec[f"times_{key}"] = [t.get("time") for t in tries]
             rec[f"time_{key}"] = r.get("time")
             rec[f"iterations_{key}"] = r.get("iterations")
             rec[f"status_{key}"] = r.get("status")
@@ -236,6 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=float, default=120.0, help="wall-clock budget per timed solve (s)")
     ap.add_argument("--methods", default="", help="comma-separated methods (default: all)")
     ap.add_argument("--no-main", action="store_true", help="skip the full 15 000-disk table")
+    ap.add_argument("--repeat", type=int, default=1, help="runs per timing; the best is kept (all are recorded)")
     ap.add_argument("--out", default=str(RESULTS), help="JSON output file")
     ap.add_argument("--worker", nargs=6, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -247,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     records: list[dict[str, Any]] = []
     if not args.no_main:
         print("Fig. 8 system, 150 x 100 disks:", flush=True)
-        main_recs = measure(15000, args.budget, methods)
+        main_recs = measure(15000, args.budget, methods, args.repeat)
         for r in main_recs:
             r["table"] = "main"
         records += main_recs
@@ -258,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     sweep: dict[int, list[dict[str, Any]]] = {}
     for n in sizes:
         print(f"\nsize sweep: {n} disks", flush=True)
-        sweep[n] = measure(n, args.budget, methods)
+        sweep[n] = measure(n, args.budget, methods, args.repeat)
         for r in sweep[n]:
             r["table"] = "sweep"
         records += sweep[n]
