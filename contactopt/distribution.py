@@ -579,7 +579,7 @@ def fit_exponential_tail(
                              "(are all forces equal to the mean?)")
         m = float(t.mean())
         beta = 1.0 / m
-        return ({"beta": beta, "amplitude": t.size / v.size * beta * np.exp(beta * x0)},
+        return ({"beta": beta, "amplitude": float(t.size / v.size * beta * np.exp(beta * x0))},
                 t.size * (np.log(beta) - 1.0), int(t.size))
 
     return _bootstrap("exponential_tail", xs, est, (x0, float("inf")), 1, n_boot, seed)
@@ -619,7 +619,7 @@ def fit_power_law(
 
         opt = so.minimize_scalar(nll, bounds=(-10.0, 10.0), method="bounded", options={"xatol": 1e-10})
         a = float(opt.x)
-        return ({"alpha": a, "amplitude": w.size / v.size / np.exp(_log_w(a, x_min, x_max))},
+        return ({"alpha": a, "amplitude": float(w.size / v.size / np.exp(_log_w(a, x_min, x_max)))},
                 -float(opt.fun), int(w.size))
 
     return _bootstrap("power_law", xs, est, (x_min, x_max), 1, n_boot, seed)
