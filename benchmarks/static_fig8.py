@@ -11,9 +11,10 @@ each in a fresh worker process with a wall-clock budget (a run over budget is
 reported as such, never silently dropped), and prints every time as a ratio
 to Clarabel's time to 1e-8 in the same run (the faster of its ``nnls`` and
 ``feasibility`` formulations). Numba kernels are warmed up (compiled or
-loaded from cache) in each worker before timing. Iterative methods that
-take a callback (the transfer family) are stopped at the budget by it
-(status ``stopped``); others are killed at the budget.
+loaded from cache) in each worker before timing. No callback is passed (the
+transfer relaxation's callback protocol computes the residual after every
+sweep, which would more than double its time): a run over budget is killed
+and reported as ``timeout``.
 
 Timings on a shared machine are noisy (CPU steal from neighbouring jobs
 can triple a run; the 1-minute load average of each run is recorded):
@@ -58,7 +59,7 @@ def grid(n_disks: int) -> tuple[int, int]:
 
 
 # ------------------------------------------------------------------ worker
-def worker(method: str, formulation: str, nx: int, ny: int, tol: float, budget: float) -> dict[str, Any]:
+def worker(method: str, formulation: str, nx: int, ny: int, tol: float) -> dict[str, Any]:
     """One timed solve (run in a subprocess); returns the record fields."""
     from contactopt.library import fig8_network
     from contactopt.static import StaticProblem, solve_static
@@ -67,15 +68,8 @@ def worker(method: str, formulation: str, nx: int, ny: int, tol: float, budget: 
     # warm-up on a small lattice: numba compilation / cache load, solver imports
     solve_static(fig8_network(nx=6, ny=6), formulation=formulation, method=method, tol=1e-3)
     problem = StaticProblem.from_network(net)
-    t0 = 0.0
-
-    def stop_at_budget(info: dict[str, Any]) -> None:
-        if time.perf_counter() - t0 > budget:
-            raise StopIteration
-
-    callback = stop_at_budget if method.startswith("transfer") else None
     t0 = time.perf_counter()
-    res = solve_static(problem, formulation=formulation, method=method, tol=tol, callback=callback)
+    res = solve_static(problem, formulation=formulation, method=method, tol=tol)
     elapsed = time.perf_counter() - t0
     return {
         "time": elapsed, "solve_time": res.solve_time, "iterations": res.iterations, "status": res.status.value,
@@ -87,7 +81,7 @@ def worker(method: str, formulation: str, nx: int, ny: int, tol: float, budget: 
 
 def run_worker(method: str, formulation: str, nx: int, ny: int, tol: float, budget: float) -> dict[str, Any]:
     """Run :func:`worker` in a fresh process, killed after ``budget`` (+ start-up slack)."""
-    cmd = [sys.executable, __file__, "--worker", method, formulation, str(nx), str(ny), repr(tol), repr(budget)]
+    cmd = [sys.executable, __file__, "--worker", method, formulation, str(nx), str(ny), repr(tol)]
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=budget + 30, env=env)
@@ -246,11 +240,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-main", action="store_true", help="skip the full 15 000-disk table")
     ap.add_argument("--repeat", type=int, default=1, help="runs per timing; the best is kept (all are recorded)")
     ap.add_argument("--out", default=str(RESULTS), help="JSON output file")
-    ap.add_argument("--worker", nargs=6, help=argparse.SUPPRESS)
+    ap.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        m, f, nx, ny, tol, budget = args.worker
-        print(json.dumps(worker(m, f, int(nx), int(ny), float(tol), float(budget))))
+        m, f, nx, ny, tol = args.worker
+        print(json.dumps(worker(m, f, int(nx), int(ny), float(tol))))
         return 0
     methods = [m for m in args.methods.split(",") if m] or None
     records: list[dict[str, Any]] = []
