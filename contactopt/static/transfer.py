@@ -60,7 +60,7 @@ same sessions; ``benchmarks/static_fig8.py`` gives same-run ratios):
 =========================================  =====================  ========
 candidate                                  sweeps / iterations    time (s)
 =========================================  =====================  ========
-plain transfer (omega = 1)                 16 900 sweeps          14 - 24
+plain transfer (omega = 1)                 16 900 sweeps          15.4 - 24
 projected SOR, omega = 1.5                 8 370 sweeps           (1)
 projected SOR, omega = 1.8                 7 430 sweeps           11.1
 projected SOR, omega = 1.9                 7 870 sweeps           10.7
@@ -71,7 +71,7 @@ GS + CG on the free face (20 sweeps,       840 sweeps +           2.9
 then 50 CG iterations, line search)        2 050 CG iterations
 Anderson on pairs of sweeps, memory 3      440 x 2 sweeps         1.8
 Anderson on forward+backward sweeps        17 920 x 2 sweeps      73
-Anderson, memory 3 (kept)                  810 sweeps             1.65 - 2.3
+Anderson, memory 3 (kept)                  810 sweeps             1.58 - 2.3
 Anderson, memory 5                         790 sweeps             1.76 - 2.5
 =========================================  =====================  ========
 
@@ -83,7 +83,9 @@ the loaded top wall: one DOF row shared by the 150 top contacts gives
 ``1/L`` is short. The face-CG hybrid is cut by the projection (about 1 400
 components clipped and 1 000 active-set changes per cycle, line-search steps
 1/8 to 1/16). Anderson's extra cost per sweep is one product ``H r`` for the
-safeguard and ``2 m + 1`` inner products.
+safeguard and ``2 m + 1`` inner products: about 1 ms on top of the 0.9 ms
+sweep, so 21x fewer sweeps give 9.7 - 9.8x less time (two benchmark runs:
+plain 15.4 / 16.4 s, accelerated 1.58 / 1.69 s, Clarabel 3.0 / 3.3 s).
 
 References
 ----------
