@@ -103,8 +103,11 @@ def find_mechanism(
     """A verified mechanism for a problem that a solve left unbalanced.
 
     Candidates, in order: a backend's own ``certificate`` (e.g. a Farkas ray);
-    the residual of ``r``; for polyhedral cones the exact LP certificate
-    (:func:`lp_certificate`); the residual of a tight Clarabel NNLS.
+    the residual of ``r``; the residual of a tight Clarabel NNLS -- unless
+    that NNLS reaches equilibrium, which proves the problem feasible (the
+    failed solve was then only inaccurate); and for polyhedral cones the exact
+    LP certificate (:func:`lp_certificate`), tried last because on large
+    networks it is the slowest.
 
     Parameters
     ----------
@@ -125,13 +128,16 @@ def find_mechanism(
     for cand in (certificate, None if r is None else problem.residual(r)):
         if cand is not None and mech is None:
             mech = check_certificate(problem, cand)
+    if mech is not None and not need_forces:
+        return mech, None
+    r_nnls = clarabel_.solve_nnls_exact(problem)
+    if mech is not None:
+        return mech, r_nnls
+    if problem.equilibrium_residual(r_nnls) <= CERT_TOL and problem.cone_violation(r_nnls) <= CERT_TOL:
+        return None, r_nnls  # a static solution exists: nothing to certify
+    mech = check_certificate(problem, problem.residual(r_nnls))
     if mech is None:
         v = lp_certificate(problem)
         if v is not None:
             mech = check_certificate(problem, v)
-    if mech is not None and not need_forces:
-        return mech, None
-    r_nnls = clarabel_.solve_nnls_exact(problem)
-    if mech is None:
-        mech = check_certificate(problem, problem.residual(r_nnls))
     return mech, r_nnls

@@ -217,8 +217,8 @@ def _finish(
                                       raw.info.get("certificate"), need_forces=formulation != "nnls")
         solve += time.perf_counter() - t2
         if mech is not None:
-            if r_nnls is not None:
-                r = r_nnls
+            if r_nnls is not None and formulation != "nnls":
+                r = r_nnls  # best effort of a constrained formulation; an NNLS backend's r already is one
             status = Status.INFEASIBLE
             message = (f"no static solution: the loads do positive work along a mechanism of "
                        f"{mech.moving_particles.size} particles (backend said: {raw.message})")
