@@ -290,13 +290,26 @@ class UniaxialCompression:
                        lambda s: static_check(s, self.ke_tol, self.force_tol).met)]
 
 
-SHEAR_SYSTEMS = {"A": 4000.0, "B": 1000.0, "C": 250.0}
-"""Confining pressures [N/m] of the paper's systems A, B, C (same wall speed).
+SHEAR_SYSTEMS = {"A": 500.0, "B": 300.0, "C": 60.0}
+"""Confining pressures [N/m] of the paper's systems A, B, C (same strain rate).
 
-Pinned so that the inertial number of the shear, ``I = eps_dot d sqrt(rho/p)``,
-doubles from A to B to C; the paper's force-carrying coordinations
-(2.4, 2.1, 1.6) are not calibrated here: the protocol records the z found
-(``meta["z_force_carrying"]`` of each recorded network)."""
+Calibrated so that the force-carrying coordination ``z`` (``meta["z_force_carrying"]``
+of the recorded networks: particle--particle contacts with ``r_n > FORCE_FLOOR <N>``,
+``2 n_c / n`` over all particles) comes out near the paper's 2.4 / 2.1 / 1.6 late
+in the shear of :class:`BiaxialShear` at its defaults (``strain_rate = 2`` /s,
+``max_strain = 0.4``). Measured with ``n = 3000``, seed 0, ``z`` averaged over the
+records at strains 0.30-0.40 (the shear is a transient: ``z`` first rises to
+about 3.7 at strain 0.1 as the wall compacts the packing, then falls as the top
+wall lifts; at 140 N/m it rises again beyond strain 0.45):
+
+* A: ``p = 500``, ``I = eps_dot d sqrt(rho/p) = 0.051``, ``z = 2.36``;
+* B: ``p = 300``, ``I = 0.066``, ``z = 2.05``;
+* C: ``p = 60``, ``I = 0.147``, ``z = 1.62``.
+
+(Same average over a sparser record, every 600 steps: 1000 N/m about 2.9, 400 N/m
+about 2.3, 140 N/m about 1.9.) The standard deviation between the 12 records is
+0.12 (A, B) and 0.18 (C); at ``n = 500``-1000 the fall comes earlier
+(strain 0.1-0.2) and goes lower, so these values belong to ``n = 3000``."""
 
 
 @dataclass(frozen=True)
@@ -307,15 +320,19 @@ class BiaxialShear:
     Pinned here: the packing is first prepared by :class:`BiaxialCompression`
     at the confining pressure of the system (``SHEAR_SYSTEMS``), then ``x+``
     is driven inwards at the strain rate ``strain_rate`` (the same for A, B,
-    C) while ``y+`` stays loaded, up to the strain ``max_strain``; a network is
-    recorded every ``record_every`` steps. The stiffness is that of system B
-    for all three (``k_n = kappa * 1000 N/m``): only the pressure differs.
+    C) while ``y+`` stays loaded, its drag now ``load / (strain_rate W_0)``
+    (``W_0`` the width when the shear starts: the drag of the module docstring at
+    the shear's speed scale, so that the top wall can lift as the packing
+    dilates), up to the strain ``max_strain``; a network is recorded every
+    ``record_every`` steps. The stiffness is ``k_n = kappa * 1000 N/m`` for all
+    three: only the pressure differs. ``strain_rate`` and the pressures are
+    calibrated together on the force-carrying ``z`` (``SHEAR_SYSTEMS``).
     """
 
     system: str = "B"
     n: int = 3000
     strain_rate: float = 2.0
-    max_strain: float = 0.1
+    max_strain: float = 0.4
     record_every: int = 250
     prepare: BiaxialCompression = field(default_factory=lambda: BiaxialCompression(n=3000, ke_tol=1e-4,
                                                                                    force_tol=1e-2))
@@ -342,6 +359,8 @@ class BiaxialShear:
             width = p[wall_index(s, "x+"), 0] - p[wall_index(s, "x-"), 0]
             s.meta["shear_width0"] = float(width)
             set_wall(s, "x+", "driven", velocity=self.strain_rate * width)
+            # the top wall's drag follows the shear speed (module docstring: drag = load / V)
+            set_wall(s, "y+", "loaded", drag=float(s.wall_load[wall_index(s, "y+")]) / (self.strain_rate * width))
 
         def strained(s: MDState) -> bool:
             p = s.wall_points()
