@@ -222,12 +222,14 @@ def test_callback_protocol_and_stop(method: str):
 
     def cb(d: dict) -> None:
         seen.append(d)
-        if d["iteration"] == 3:
+        if d["iteration"] >= 3:
             raise StopIteration
 
     res = solve_static(net, method=method, tol=1e-12, callback=cb)
     assert res.status is Status.STOPPED
-    assert [d["iteration"] for d in seen] == [1, 2, 3]
+    # called after every sweep (transfer) or every Anderson step of mix_every = 2 sweeps (transfer_accel)
+    expected = [1, 2, 3] if method == "transfer" else [2, 4]
+    assert [d["iteration"] for d in seen] == expected
     assert set(seen[0]) >= {"iteration", "residual", "step", "r"}
     p = res.problem
     assert seen[-1]["residual"] == pytest.approx(p.equilibrium_residual(seen[-1]["r"]), rel=1e-9)

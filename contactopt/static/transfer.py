@@ -45,8 +45,8 @@ for large networks).
 
 Accelerated variant (``"transfer_accel"``)
 ------------------------------------------
-Anderson acceleration (type II, memory ``memory``, default 3) of the sweep
-map ``G``: with ``f_k = G(r_k) - r_k`` and the differences of the last
+Anderson acceleration (type II, memory ``memory``, default 3) of the map
+``G`` made of ``mix_every`` Gauss--Seidel sweeps (default 2): with ``f_k = G(r_k) - r_k`` and the differences of the last
 iterates, ``gamma = argmin ||f_k - dF gamma||`` and the candidate
 ``P_K(G(r_k) - dG gamma)`` is taken when it lowers ``||H r + F||`` below that
 of ``G(r_k)`` (else ``G(r_k)``): every iterate decreases the NNLS objective.
@@ -69,10 +69,13 @@ APGD (Nesterov, gradient restart,          3 730 iterations       2.7
 step 1/L, L = 1.02 lambda_max(H^T H))      (2 products each)
 GS + CG on the free face (20 sweeps,       840 sweeps +           2.9
 then 50 CG iterations, line search)        2 050 CG iterations
-Anderson on pairs of sweeps, memory 3      440 x 2 sweeps         1.8
+Anderson on pairs of sweeps, memory 3      440 x 2 sweeps         1.22 - 1.8
+(kept: ``mix_every = 2``)
+Anderson on pairs of sweeps, memory 5      470 x 2 sweeps         1.40
+Anderson on triples of sweeps, memory 3    350 x 3 sweeps         1.27
 Anderson on forward+backward sweeps        17 920 x 2 sweeps      73
-Anderson, memory 3 (kept)                  810 sweeps             1.58 - 2.3
-Anderson, memory 5                         790 sweeps             1.76 - 2.5
+Anderson on single sweeps, memory 3        810 sweeps             1.55 - 2.3
+Anderson on single sweeps, memory 5        790 sweeps             1.66 - 2.5
 =========================================  =====================  ========
 
 (1) 22.9 s in a heavily loaded session: not comparable. Projected SOR only
@@ -82,10 +85,12 @@ the loaded top wall: one DOF row shared by the 150 top contacts gives
 ``lambda_max(H^T H) = 154`` (the lattice alone has 6), so its global step
 ``1/L`` is short. The face-CG hybrid is cut by the projection (about 1 400
 components clipped and 1 000 active-set changes per cycle, line-search steps
-1/8 to 1/16). Anderson's extra cost per sweep is one product ``H r`` for the
-safeguard and ``2 m + 1`` inner products: about 1 ms on top of the 0.9 ms
-sweep, so 21x fewer sweeps give 9.7 - 9.8x less time (two benchmark runs:
-plain 15.4 / 16.4 s, accelerated 1.58 / 1.69 s, Clarabel 3.0 / 3.3 s).
+1/8 to 1/16). Anderson's extra cost per step is one product ``H r`` for the
+safeguard and ``2 m + 1`` inner products: about 1 ms, as much as a 0.9 ms
+sweep; mixing every second sweep halves that overhead and needs about as
+many sweeps (880 against 810). In one quiet run (load 1.6): plain 15.27 s,
+Anderson on single sweeps 1.55 s (9.9x), on pairs 1.22 s (12.5x), Clarabel
+feasibility to 1e-8 2.95 s.
 
 References
 ----------
@@ -126,11 +131,12 @@ OPTIONS = {
     "stall": "a step below stall * <N> ends the run as stalled (default 1e-13)",
     "kernel": "sweep kernels: 'auto' (numba when installed, default), 'numba' or 'python'",
     "memory": "transfer_accel: Anderson memory (default 3)",
+    "mix_every": "transfer_accel: Gauss-Seidel sweeps per Anderson step (default 2)",
 }
 
 DEFAULTS: dict[str, Any] = {
     "initial": "zeros", "order": "natural", "seed": 0, "reshuffle": True, "stop": "residual",
-    "check_every": 10, "stall": 1e-13, "kernel": "auto", "memory": 3,
+    "check_every": 10, "stall": 1e-13, "kernel": "auto", "memory": 3, "mix_every": 2,
 }
 
 _ORDERS = ("natural", "reversed", "random", "coloring")
@@ -151,7 +157,7 @@ def _options(options: dict[str, Any], method: str) -> dict[str, Any]:
         raise OptionError(f"transfer: option 'order' must be one of {', '.join(_ORDERS)}, got {opts['order']!r}")
     if opts["stop"] not in ("residual", "step"):
         raise OptionError(f"transfer: option 'stop' must be 'residual' or 'step', got {opts['stop']!r}")
-    for key in ("check_every", "memory"):
+    for key in ("check_every", "memory", "mix_every"):
         val = opts[key]
         if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < 1:
             raise OptionError(f"transfer: option {key!r} must be a positive integer, got {val!r}")
@@ -161,8 +167,9 @@ def _options(options: dict[str, Any], method: str) -> dict[str, Any]:
         raise OptionError(f"transfer: option 'reshuffle' must be True or False, got {opts['reshuffle']!r}")
     if not (isinstance(opts["stall"], (int, float)) and opts["stall"] >= 0):
         raise OptionError(f"transfer: option 'stall' must be a number >= 0, got {opts['stall']!r}")
-    if "memory" in options and method != "transfer_accel":
-        raise OptionError("transfer: option 'memory' applies to method 'transfer_accel' only")
+    for key in ("memory", "mix_every"):
+        if key in options and method != "transfer_accel":
+            raise OptionError(f"transfer: option {key!r} applies to method 'transfer_accel' only")
     return opts
 
 
@@ -416,6 +423,7 @@ def solve(
     measure = _Measure(problem)
     accel = _Anderson(int(opts["memory"]), r.size) if method == "transfer_accel" else None
     every = 1 if callback is not None else int(opts["check_every"])
+    mix = int(opts["mix_every"])
     stall = float(opts["stall"])
     hist_it: list[int] = []
     hist_res: list[float] = []
@@ -441,12 +449,15 @@ def solve(
     try:
         while it < n_sweeps:
             step = 0.0
-            for _ in range(min(every, n_sweeps - it)):
+            stop_at = min(it + every, n_sweeps)
+            while it < stop_at:
                 if accel is None:
                     step = sweeper(r, res)
+                    it += 1
                 else:
-                    step = _accel_step(problem, sweeper, accel, r, res)
-                it += 1
+                    k = min(mix, n_sweeps - it)
+                    step = _accel_step(problem, sweeper, accel, r, res, k)
+                    it += k
                 if callback is not None:
                     resid = measure.residual(r, res)
                     callback({"iteration": it, "residual": resid, "step": step / problem.mean_normal(r),
@@ -487,10 +498,12 @@ def solve(
 
 
 def _accel_step(problem: StaticProblem, sweeper: _Sweeper, accel: _Anderson, r: NDArray[np.float64],
-                res: NDArray[np.float64]) -> float:
-    """One Anderson-mixed sweep in place; returns the max block change."""
+                res: NDArray[np.float64], sweeps: int) -> float:
+    """One Anderson-mixed step of ``sweeps`` Gauss-Seidel sweeps, in place;
+    returns the max block change."""
     x = r.copy()
-    sweeper(r, res)  # r, res <- G(x), H G(x) + F
+    for _ in range(sweeps):
+        sweeper(r, res)  # r, res <- G(x), H G(x) + F
     cand = accel.candidate(x, r)
     if cand is not None:
         cand = np.maximum(cand, 0.0) if problem.m == 1 else problem.project_cone(cand)
