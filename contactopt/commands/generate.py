@@ -135,5 +135,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {chk.describe()}")
         print(f"  {net.n_particles} particles, {net.n_contacts} contacts -> {written}")
         if res.status == "interrupted" and args.checkpoint:
-            print(f"  resume with: contactopt generate {args.protocol} --checkpoint {args.checkpoint} --resume")
+            same = [f"--{k.replace('_', '-')} {v}" for k, v in (("n", args.n), ("seed", args.seed), ("mu", args.mu),
+                                                                  ("system", args.system), ("integrator", args.integrator))
+                    if v is not None]
+            print(f"  resume with: contactopt generate {args.protocol} {' '.join(same)} "
+                  f"--checkpoint {args.checkpoint} --resume")
     return 130 if res.status == "interrupted" else 0
