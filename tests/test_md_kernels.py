@@ -41,7 +41,8 @@ def compare(a, b, rtol):
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("law", [ContactLaw("linear", 1e4, 0.2, 0.4), ContactLaw("hertz", 1e6, 0.3, 0.3),
-                                 ContactLaw("linear", 1e4, 0.5, 0.4, tangential="viscous")])
+                                 ContactLaw("linear", 1e4, 0.5, 0.4, tangential="viscous"),
+                                 ContactLaw("hertz", 1e6, 0.5, 0.4, tangential="viscous")])
 def test_one_evaluation(dim, law):
     st = packed(dim)
     st.law_pp = law
@@ -81,3 +82,17 @@ def test_lees_edwards_pairs():
     c.shear_rate, c.le_offset = 0.0, 0.0
     evaluate(c)
     assert not np.allclose(c.force, a.force)
+
+
+def test_viscous_friction_scales_with_the_normal_tangent_stiffness():
+    """gamma_t = viscous_t 2 sqrt(m k): for Hertz, k = 3/2 k_H delta^(1/2) (a stiffness in N/m)."""
+    from contactopt.md.contact_law import contact_forces
+
+    law = ContactLaw("hertz", 1e7, 0.5, 10.0, tangential="viscous", viscous_t=0.3)
+    delta, r_eff, m_eff, u_t = 1e-6, 1e-3, 1e-3, 1e-4
+    normal = np.array([[1.0, 0.0]])
+    _, fn, ft, _ = contact_forces(law.params(), normal, np.array([delta]), np.array([[0.0, u_t]]),
+                                  np.array([m_eff]), np.array([r_eff]), np.zeros((1, 2)), 1e-6)
+    k_h = 4.0 / 3.0 * 1e7 * np.sqrt(r_eff)
+    k_tan = 1.5 * k_h * np.sqrt(delta)
+    assert abs(ft[0, 1]) == pytest.approx(0.3 * 2.0 * np.sqrt(m_eff * k_tan) * u_t, rel=1e-9)

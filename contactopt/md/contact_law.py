@@ -53,7 +53,8 @@ Tangential laws
   The history vanishes when the contact opens.
 * ``"viscous"`` (the paper's regularised Coulomb law):
   ``f_t = -min(gamma_t |u_t|, mu max(f_n, 0)) u_t / |u_t|`` with
-  ``gamma_t = viscous_t * 2 sqrt(m_eff k_n)``; no history.
+  ``gamma_t = viscous_t * 2 sqrt(m_eff k)`` with ``k`` the normal tangent
+  stiffness (``k_n``, or ``3/2 k delta^{1/2}`` for Hertz); no history.
 * ``"none"``: frictionless.
 """
 
@@ -303,12 +304,14 @@ def contact_forces(
         c = params[P_DAMP] * np.sqrt(me * k)
         fn = k * dl - c * u_n
         kt = params[P_KT] * k
+        k_tan = k
     else:
         k = 4.0 / 3.0 * params[P_KN] * np.sqrt(r_eff[on])
         sq = np.sqrt(dl)
         c = params[P_DAMP] * np.sqrt(me * k) * np.sqrt(sq)
         fn = k * dl * sq - c * u_n
         kt = params[P_KT] * 1.5 * k * sq
+        k_tan = 1.5 * k * sq
     cap = params[P_MU] * np.maximum(fn, 0.0)
     tang = int(params[P_TANG])
     ft = np.zeros_like(uu)
@@ -329,7 +332,7 @@ def contact_forces(
             ft[slip] = ft[slip] * ratio[:, None]
             xs[slip] = -(ft[slip] + gt[slip, None] * u_t[slip]) / kt[slip, None]
     elif tang == 2:
-        gt = params[P_GT] * 2.0 * np.sqrt(me * params[P_KN])
+        gt = params[P_GT] * 2.0 * np.sqrt(me * k_tan)
         ut_len = np.sqrt(np.sum(u_t * u_t, axis=1))
         mag = np.minimum(gt * ut_len, cap)
         ft = -u_t * np.where(ut_len > 0.0, mag / np.where(ut_len > 0.0, ut_len, 1.0), 0.0)[:, None]

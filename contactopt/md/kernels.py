@@ -248,12 +248,14 @@ def _pair_forces_loop(
             c = damp * math.sqrt(me * kk)
             fn = kk * ov - c * un
             kt = ktr * kk
+            ktan = kk
         else:
             kk = 4.0 / 3.0 * kn0 * math.sqrt(ri * rj / (ri + rj))
             sq = math.sqrt(ov)
             c = damp * math.sqrt(me * kk) * math.sqrt(sq)
             fn = kk * ov * sq - c * un
             kt = ktr * 1.5 * kk * sq
+            ktan = 1.5 * kk * sq
         cap = mu * max(fn, 0.0)
         ftx = 0.0
         fty = 0.0
@@ -289,7 +291,7 @@ def _pair_forces_loop(
                 xsy = -(fty + gt * uty) / kt
                 xsz = -(ftz + gt * utz) / kt
         elif tang == 2:
-            gt = gtr * 2.0 * math.sqrt(me * kn0)
+            gt = gtr * 2.0 * math.sqrt(me * ktan)
             utl = math.sqrt(utx * utx + uty * uty + utz * utz)
             if utl > 0.0:
                 q = min(gt * utl, cap) / utl
@@ -426,12 +428,14 @@ def _wall_forces_loop(
             c = damp * math.sqrt(me * kk)
             fnv = kk * ov - c * un
             kt = ktr * kk
+            ktan = kk
         else:
             kk = 4.0 / 3.0 * kn0 * math.sqrt(rj)
             sq = math.sqrt(ov)
             c = damp * math.sqrt(me * kk) * math.sqrt(sq)
             fnv = kk * ov * sq - c * un
             kt = ktr * 1.5 * kk * sq
+            ktan = 1.5 * kk * sq
         cap = mu * max(fnv, 0.0)
         for k in range(d):
             ft[k] = 0.0
@@ -462,7 +466,7 @@ def _wall_forces_loop(
                     ft[k] = ft[k] * ratio
                     xs[k] = -(ft[k] + gt * ut[k]) / kt
         elif tang == 2:
-            gt = gtr * 2.0 * math.sqrt(me * kn0)
+            gt = gtr * 2.0 * math.sqrt(me * ktan)
             ut2 = 0.0
             for k in range(d):
                 ut2 += ut[k] * ut[k]
