@@ -1,0 +1,30 @@
+"""The example scripts run to completion (each prints its figures of merit)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+@pytest.mark.parametrize("script, expect", [
+    ("infeasible_mechanism.py", "infeasible"),
+    ("hyperstatic_bounds.py", "ensemble"),
+    ("read_dem_packing.py", "nearest admissible"),
+])
+def test_example_runs(script: str, expect: str, tmp_path: Path) -> None:
+    args = [sys.executable, str(EXAMPLES / script)]
+    if script == "infeasible_mechanism.py":
+        args += ["--out", str(tmp_path)]
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=300, cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert expect in proc.stdout
+    if script == "infeasible_mechanism.py":
+        assert (tmp_path / "mechanism.png").stat().st_size > 0
+
