@@ -44,7 +44,7 @@ from ..errors import OptionError
 
 __all__ = ["Kernels", "kernels", "HAVE_NUMBA", "local_cone_qp", "greedy_coloring"]
 
-try:  # numba is optional (pyproject extra "fast")
+try:  # numba is a dependency, but the kernels also run without it (pure Python)
     import numba
 
     HAVE_NUMBA = True
