@@ -103,11 +103,12 @@ def find_mechanism(
     """A verified mechanism for a problem that a solve left unbalanced.
 
     Candidates, in order: a backend's own ``certificate`` (e.g. a Farkas ray);
-    the residual of ``r``; the residual of a tight Clarabel NNLS -- unless
-    that NNLS reaches equilibrium, which proves the problem feasible (the
-    failed solve was then only inaccurate); and for polyhedral cones the exact
-    LP certificate (:func:`lp_certificate`), tried last because on large
-    networks it is the slowest.
+    the residual of ``r``; then a tight Clarabel NNLS -- if it reaches
+    equilibrium the problem is feasible (the failed solve was only
+    inaccurate) and the search ends there, which spares the Farkas LP its
+    slowest, degenerate case (257 s on the 15 000-disk Fig. 8 network);
+    otherwise, for polyhedral cones, the exact LP certificate
+    (:func:`lp_certificate`), and last the NNLS residual.
 
     Parameters
     ----------
@@ -135,9 +136,9 @@ def find_mechanism(
         return mech, r_nnls
     if problem.equilibrium_residual(r_nnls) <= CERT_TOL and problem.cone_violation(r_nnls) <= CERT_TOL:
         return None, r_nnls  # a static solution exists: nothing to certify
-    mech = check_certificate(problem, problem.residual(r_nnls))
+    v = lp_certificate(problem)  # exact for polyhedral cones (None otherwise)
+    if v is not None:
+        mech = check_certificate(problem, v)
     if mech is None:
-        v = lp_certificate(problem)
-        if v is not None:
-            mech = check_certificate(problem, v)
+        mech = check_certificate(problem, problem.residual(r_nnls))
     return mech, r_nnls
