@@ -21,8 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -43,13 +41,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bounds-sample", type=int, default=20, help="contacts whose force range is computed")
 
 
-def _atomic_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
 def _row(name: str, res: Any) -> dict[str, Any]:
     return {
         "method": name,
@@ -68,6 +59,7 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
     from .. import io as cio
     from .. import plotting
     from ..distribution import fit_exponential_tail, force_sample, weak_strong
+    from ..io._files import atomic_write
     from ..library import fig8_network
     from ..static import solve_static
     from ..static.bounds import force_bounds
@@ -154,8 +146,9 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
         "statistics": stats,
         "total_seconds": time.perf_counter() - t_all,
     }
-    _atomic_text(out / "report.json", json.dumps(report, indent=2, default=float) + "\n")
-    _atomic_text(out / "report.md", _markdown(report))
+    text = json.dumps(report, indent=2, default=float) + "\n"
+    atomic_write(out / "report.json", lambda fh: fh.write(text))
+    atomic_write(out / "report.md", lambda fh: fh.write(_markdown(report)))
     log.info("wrote %s (%.1f s)", out, report["total_seconds"])
     return report
 

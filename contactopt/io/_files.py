@@ -53,13 +53,16 @@ def atomic_path(path: PathLike, suffix: str = "") -> Iterator[Path]:
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp_path, 0o666 & ~mask)  # mkstemp makes the file private; give it the usual mode
         os.replace(tmp_path, dest)
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
 
 
-def atomic_write(path: PathLike, write: Callable[[IO[Any]], None], binary: bool = False) -> Path:
+def atomic_write(path: PathLike, write: Callable[[IO[Any]], object], binary: bool = False) -> Path:
     """Write ``path`` atomically: ``write(fh)`` fills a temporary file, which is
     then synced and moved over ``path`` with :func:`os.replace`.
 
