@@ -171,11 +171,6 @@ def solve(
         z = np.asarray(sol.z, dtype=float)
         info["certificate"] = z[:n_dof]
     r = x[:n] if x.size >= n and np.all(np.isfinite(x[:n])) else np.zeros(n)
-    if callback is not None:
-        try:
-            callback({"iteration": int(sol.iterations), "residual": problem.equilibrium_residual(r), "r": r})
-        except StopIteration:
-            return RawSolution(r, Status.STOPPED, "stopped by callback", int(sol.iterations), info)
     return RawSolution(r, status, f"Clarabel: {name}", int(sol.iterations), info)
 
 

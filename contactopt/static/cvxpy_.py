@@ -195,9 +195,4 @@ def solve(
         cert = np.asarray(equilibrium.dual_value, dtype=float).ravel()
         if cert.size == problem.n_dof and np.all(np.isfinite(cert)):
             info["certificate"] = cert
-    if callback is not None:
-        try:
-            callback({"iteration": iters, "residual": problem.equilibrium_residual(r), "r": r})
-        except StopIteration:
-            return RawSolution(r, Status.STOPPED, "stopped by callback", iters, info)
     return RawSolution(r, status, f"cvxpy/{solver}: {name}", iters, info)

@@ -155,9 +155,4 @@ def solve(
                             "resolved_without_presolve": confirmed}
     if res.fun is not None and status is Status.SOLVED:
         info["objective"] = float(res.fun)
-    if callback is not None:
-        try:
-            callback({"iteration": iters, "residual": problem.equilibrium_residual(r), "r": r})
-        except StopIteration:
-            return RawSolution(r, Status.STOPPED, "stopped by callback", iters, info)
     return RawSolution(r, status, f"HiGHS: {res.message}", iters, info)

@@ -115,10 +115,5 @@ def solve(
         r = np.maximum(np.asarray(res.x, dtype=float), 0.0)
         info["fallback"] = True
     info["objective"] = 0.5 * float(np.sum(problem.residual(r) ** 2))
-    if callback is not None:
-        try:
-            callback({"iteration": 1, "residual": problem.equilibrium_residual(r), "r": r})
-        except StopIteration:
-            return RawSolution(r, Status.STOPPED, "stopped by callback", 1, info)
     name = "lsq_linear(bvls) after nnls failed its optimality check" if info["fallback"] else "nnls"
     return RawSolution(r, Status.SOLVED, f"scipy {name}: optimal", 1, info)

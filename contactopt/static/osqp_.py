@@ -187,9 +187,4 @@ def solve(
         if np.all(np.isfinite(cert[:n_dof])):
             info["certificate"] = cert[:n_dof].copy()
     iters = int(res.info.iter)
-    if callback is not None:
-        try:
-            callback({"iteration": iters, "residual": problem.equilibrium_residual(r), "r": r})
-        except StopIteration:
-            return RawSolution(r, Status.STOPPED, "stopped by callback", iters, info)
     return RawSolution(r, status, f"OSQP: {res.info.status}", iters, info)

@@ -69,7 +69,9 @@ METHODS: dict[str, str] = {
 option keys with one-line descriptions), ``unsupported(problem, formulation,
 method) -> str | None`` (a reason, or None when it can solve it) and
 ``solve(problem, formulation, method, tol, max_iter, callback, options) ->
-RawSolution`` (scaled units)."""
+RawSolution`` (scaled units). A backend that iterates in Python and calls
+the callback itself sets ``ITERATES = True``; for the others (one call into a
+compiled solver) :func:`solve_static` calls it once, with the final iterate."""
 
 COMMON_OPTIONS = {
     "stiffness": "normal contact stiffness k_n (scalar or per contact) for min_compliance",
@@ -182,7 +184,13 @@ def solve_static(
         opts["reference"] = _reference(ref, problem)
     build = time.perf_counter() - t0
     t1 = time.perf_counter()
-    raw: RawSolution = backend.solve(problem, formulation, method, tol, max_iter, callback, opts)
+    iterates = getattr(backend, "ITERATES", False)
+    raw: RawSolution = backend.solve(problem, formulation, method, tol, max_iter, callback if iterates else None, opts)
+    if callback is not None and not iterates:
+        try:
+            callback({"iteration": raw.iterations, "residual": problem.equilibrium_residual(raw.r), "r": raw.r})
+        except StopIteration:
+            raw = RawSolution(raw.r, Status.STOPPED, "stopped by callback", raw.iterations, raw.info)
     return _finish(problem, raw, formulation, method, tol, build, time.perf_counter() - t1)
 
 

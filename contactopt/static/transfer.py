@@ -116,7 +116,10 @@ from .certify import check_certificate
 from .problem import StaticProblem
 from .result import RawSolution, StaticResult, Status
 
-__all__ = ["OPTIONS", "DEFAULTS", "MAX_ITER", "unsupported", "solve", "contact_coloring", "sweep_order"]
+__all__ = ["OPTIONS", "DEFAULTS", "MAX_ITER", "ITERATES", "unsupported", "solve", "contact_coloring", "sweep_order"]
+
+ITERATES = True
+"""The callback is called after every sweep (see :func:`contactopt.static.solve.solve_static`)."""
 
 MAX_ITER = 100_000
 """Default cap on sweeps."""
