@@ -20,7 +20,6 @@ Radjai, Roux & Moreau, Chaos 9, 544 (1999), Figs. 1-9, doi:10.1063/1.166428.
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -35,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 from .bodies import Cylinder, Wall
 from .distribution import TIE_TOL, FitResult, ForceSample, force_sample, histogram
 from .errors import ContactoptError
+from .io._files import atomic_write
 from .network import ContactNetwork
 from .stress import ShearCurve, stress_state
 from .structure import FORCE_FLOOR
@@ -78,18 +78,7 @@ def save_figure(obj: Axes | Figure, path: str | os.PathLike[str], dpi: float = 1
     if fmt not in ("png", "pdf", "svg"):
         raise ContactoptError(f"save_figure: unsupported file type {out.suffix!r} for {out}; use .png, .pdf or .svg")
     out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=f".{fmt}", dir=out.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, dpi=dpi)  # type: ignore[union-attr]
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes the file private; give it the usual mode
-        os.replace(tmp, out)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(out, lambda fh: fig.savefig(fh, format=fmt, dpi=dpi), binary=True)  # type: ignore[union-attr]
     return out
 
 

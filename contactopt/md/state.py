@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -32,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import FormatError, OptionError
+from ..io._files import atomic_write
 from .contact_law import ContactLaw
 
 __all__ = ["MDState", "WALL_KINDS", "INTEGRATORS", "save_checkpoint", "load_checkpoint"]
@@ -222,15 +222,7 @@ def save_checkpoint(state: MDState, path: str | os.PathLike[str]) -> Path:
     }
     arrays["header"] = np.array(json.dumps(header))
     out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=out.name + ".", suffix=".tmp", dir=out.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, out)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(out, lambda fh: np.savez(fh, **arrays), binary=True)
     return out
 
 
