@@ -45,6 +45,8 @@ DENSITY = 2600.0
 K_N = 1e4
 E_N = 0.2
 MU = 0.4
+# Figures quoted by issue 6 (particle-steps/s per core, N = 4000, measured elsewhere on a 2-core machine);
+# they are references only: the ratio that counts is the one to LAMMPS run here in the same process tree.
 YADE_REF = 1.3e6
 LAMMPS_REF = 9e6
 
