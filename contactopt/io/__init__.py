@@ -19,6 +19,8 @@ format             read   write  files (module)
 ``liggghts``       yes    no     atom dump + local dump of pair/gran/local (:mod:`.liggghts`)
 ``lmgc90``         yes    no     particles.csv, contacts.csv, summary.json (:mod:`.lmgc90`)
 ``yade``           yes    no     particles_raw.csv, contacts_raw.csv, cell.json (:mod:`.yade`)
+``yade-vtk``       yes    no     YADE VTKExporter ``*-spheres-*.vtk``, ``*-intrs-*.vtk``,
+                                 ``*-periCell-*.vtk`` (:mod:`.yade_vtk`)
 ``vtk``            no     yes    ``*.vtk`` legacy poly-data for ParaView (:mod:`.vtk`)
 ``vtp``            no     yes    ``*.vtp`` XML poly-data for ParaView (:mod:`.vtk`)
 ``lammps-data``    yes    yes    ``*.data`` LAMMPS read_data file of the particles
@@ -47,7 +49,7 @@ from typing import Any
 
 from ..errors import FormatError, OptionError
 from ..network import ContactNetwork
-from . import csv_, graph, lammps, lammps_data, liggghts, lmgc90, native, vtk, yade
+from . import csv_, graph, lammps, lammps_data, liggghts, lmgc90, native, vtk, yade, yade_vtk
 from ._files import PathLike
 from .quality import Imbalance, nearest_admissible, static_imbalance
 
@@ -106,6 +108,8 @@ FORMATS: dict[str, Format] = {
     "lmgc90": Format("lmgc90", "LMGC90-style CSV tables of bodies and contacts (2D disks, walls)",
                      lmgc90.read_lmgc90, None),
     "yade": Format("yade", "YADE tables of O.bodies and O.interactions (+ cell.json)", yade.read_yade, None),
+    "yade-vtk": Format("yade-vtk", "YADE VTKExporter legacy VTK files: spheres + interactions (+ periCell)",
+                       yade_vtk.read_yade_vtk, None),
     "csv": Format("csv", "contactopt CSV tables (particles.csv, contacts.csv, system.json)", csv_.read_csv,
                   csv_.write_csv),
     "vtk": Format("vtk", "legacy ASCII VTK poly-data for ParaView", None, vtk.write_vtk, (".vtk",)),
@@ -115,7 +119,8 @@ FORMATS: dict[str, Format] = {
                           (".data",)),
 }
 
-SNIFFERS: list[Callable[[Path, str], str | None]] = [csv_.sniff, lammps.sniff, lammps_data.sniff, lmgc90.sniff, yade.sniff]
+SNIFFERS: list[Callable[[Path, str], str | None]] = [csv_.sniff, lammps.sniff, lammps_data.sniff, lmgc90.sniff, yade.sniff,
+                                                    yade_vtk.sniff]
 """Format modules add ``sniffer(path, head) -> format name | "aux" | None``;
 ``head`` is the file's first 4 kB decoded as text (empty for binary files)."""
 
