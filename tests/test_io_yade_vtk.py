@@ -23,7 +23,7 @@ from contactopt.io import read, sniff, static_imbalance
 from contactopt.io._vtk_legacy import read_legacy_vtk
 from contactopt.io.yade_vtk import read_yade_vtk
 from contactopt.library import square_packing
-from contactopt.network import ContactNetwork
+from contactopt.network import ContactNetwork, PeriodicCell
 
 DATA = Path(__file__).parent / "data" / "yade_vtk_3d"
 SPHERES = "packing-spheres-00000000.vtk"
@@ -231,7 +231,7 @@ def test_sniff_and_folders(tmp_path: Path) -> None:
     assert sniff(DATA / "tables" / "contacts_raw.csv") == "yade"
     assert read(DATA / "tables").meta["format"] == "yade"
     own = cio.write(square_packing(2), tmp_path / "own.vtk")
-    assert sniff(own) != "yade-vtk"
+    assert sniff(own) == "vtk"
     cps = tmp_path / "packing-cps-00000000.vtk"
     cps.write_text("# vtk DataFile Version 3.0.\ncomment\nASCII\n\nDATASET POLYDATA\nPOINTS 1 double\n0 0 0\n")
     assert sniff(cps) == "aux"
@@ -459,3 +459,57 @@ def test_legacy_parser_reads_contactopt_vtk(tmp_path: Path) -> None:
     assert np.array_equal(v.points[: src.n_particles], src.positions)
     assert np.array_equal(v.point_data["radius"].values[: src.n_particles, 0], src.radii)
     assert np.array_equal(v.cell_data["i"].values[:, 0], src.pairs[:, 0])
+
+
+# ------------------------------------------------- contactopt's own .vtk read back
+def test_own_vtk_round_trip_periodic(tmp_path: Path) -> None:
+    """network -> write_vtk -> read_vtk keeps what the file holds: particles
+    (positions, radii, ids, velocities) and contacts (pairs, normals, gaps, mu,
+    shifts, points, forces); the cell comes back from cell=."""
+    from test_io_native import _periodic_2d
+
+    src = _periodic_2d()
+    path = cio.write(src, tmp_path / "p.vtk")
+    assert sniff(path) == "vtk"
+    with pytest.raises(FormatError, match=r"p.vtk: line \d+: contact \d+ ends at a periodic image of body \d+; the VTK "
+                                          r"file holds no cell: pass cell=PeriodicCell"):
+        read(path)
+    back = read(path, cell=src.cell)
+    assert back.meta["format"] == "vtk" and back.dim == 2
+    for name in ("positions", "radii", "ids", "velocities", "pairs", "normals", "gaps", "mu", "shifts", "points"):
+        assert np.array_equal(getattr(back, name), getattr(src, name)), name
+    assert np.any(back.shifts != 0)
+    assert back.forces is not None and src.forces is not None
+    assert np.array_equal(back.forces[:, 0], src.forces[:, 0])
+    assert np.allclose(back.forces, src.forces, rtol=0, atol=1e-14 * np.abs(src.forces).max())
+    assert "masses" in back.meta["not_in_file"] and "cell (given as cell=)" in back.meta["not_in_file"]
+    with pytest.raises(FormatError, match=r"every image of body \d+ in the cell"):
+        read(path, cell=PeriodicCell(src.cell.lo, src.cell.hi * 1.01, src.cell.periodic))  # type: ignore[union-attr]
+
+
+def test_own_vtk_round_trip_walls(tmp_path: Path) -> None:
+    """Walls come back as fixed planar walls on the same planes."""
+    from test_io_native import _walls_3d
+
+    src = _walls_3d()
+    cio.write(src, tmp_path / "w.vtk")
+    back = read(tmp_path)  # the folder holds one contactopt .vtk
+    assert back.dim == 3 and back.n_boundaries == src.n_boundaries
+    for name in ("positions", "radii", "ids", "velocities", "pairs", "normals", "gaps", "mu", "points"):
+        assert np.array_equal(getattr(back, name), getattr(src, name)), name
+    for w_back, w_src in zip(back.boundaries, src.boundaries):
+        assert np.array_equal(w_back.normal, w_src.normal)
+        assert abs(float(np.dot(w_back.point - w_src.point, w_src.normal))) < 1e-12
+        assert w_back.dofs == ("fixed",) * 3
+    assert np.allclose(back.forces, src.forces, rtol=0, atol=1e-14 * np.abs(src.forces).max())
+    # a wall whose contacts disagree on the normal is not a plane
+    sq = cio.write(square_packing(3), tmp_path / "square.vtk")  # 3 contacts per wall
+    assert read(sq).n_boundaries == 4 and read(sq).forces is None
+    v = read_legacy_vtk(sq)
+    first_wall = np.flatnonzero(v.cell_data["wall"].values[:, 0] == 1)[0]
+    body = v.cell_data["i"].values[:, 0]
+    a = int(np.flatnonzero(body == body[first_wall])[1])  # the wall's second contact
+    _edit(sq, int(v.cell_data["normal"].lines[a]), "0.6 0.8 0.0")
+    with pytest.raises(FormatError, match=r"boundary body \d+'s contacts have different normals \(a cylinder\?\); the "
+                                          "VTK file holds no boundary geometry"):
+        read(sq)

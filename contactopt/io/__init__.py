@@ -21,7 +21,7 @@ format             read   write  files (module)
 ``yade``           yes    no     particles_raw.csv, contacts_raw.csv, cell.json (:mod:`.yade`)
 ``yade-vtk``       yes    no     YADE VTKExporter ``*-spheres-*.vtk``, ``*-intrs-*.vtk``,
                                  ``*-periCell-*.vtk`` (:mod:`.yade_vtk`)
-``vtk``            no     yes    ``*.vtk`` legacy poly-data for ParaView (:mod:`.vtk`)
+``vtk``            yes    yes    ``*.vtk`` legacy poly-data for ParaView (:mod:`.vtk`)
 ``vtp``            no     yes    ``*.vtp`` XML poly-data for ParaView (:mod:`.vtk`)
 ``lammps-data``    yes    yes    ``*.data`` LAMMPS read_data file of the particles
                                  (:mod:`.lammps_data`)
@@ -112,7 +112,8 @@ FORMATS: dict[str, Format] = {
                        yade_vtk.read_yade_vtk, None),
     "csv": Format("csv", "contactopt CSV tables (particles.csv, contacts.csv, system.json)", csv_.read_csv,
                   csv_.write_csv),
-    "vtk": Format("vtk", "legacy ASCII VTK poly-data for ParaView", None, vtk.write_vtk, (".vtk",)),
+    "vtk": Format("vtk", "legacy ASCII VTK poly-data for ParaView", _single(vtk.read_vtk, "vtk"), vtk.write_vtk,
+                  (".vtk",)),
     "vtp": Format("vtp", "VTK XML poly-data for ParaView", None, vtk.write_vtp, (".vtp",)),
     "lammps-data": Format("lammps-data", "LAMMPS read_data file of the particles (atom_style sphere)",
                           _single(lammps_data.read_lammps_data, "lammps-data"), lammps_data.write_lammps_data,
@@ -120,7 +121,7 @@ FORMATS: dict[str, Format] = {
 }
 
 SNIFFERS: list[Callable[[Path, str], str | None]] = [csv_.sniff, lammps.sniff, lammps_data.sniff, lmgc90.sniff, yade.sniff,
-                                                    yade_vtk.sniff]
+                                                    yade_vtk.sniff, vtk.sniff]
 """Format modules add ``sniffer(path, head) -> format name | "aux" | None``;
 ``head`` is the file's first 4 kB decoded as text (empty for binary files)."""
 

@@ -23,20 +23,44 @@ Cell data (per contact)
 Both writers produce the same content; the ``.vtk`` legacy format is the
 simplest to parse, the ``.vtp`` XML format what ParaView's reader for
 ``vtkPolyData`` expects by default.
+
+Reading
+-------
+:func:`read_vtk` reads a legacy ``.vtk`` file of :func:`write_vtk` back
+(parsed by :mod:`contactopt.io._vtk_legacy`): positions, radii, ids and
+velocities of the particles, and per contact the pair, normal, gap, ``mu``
+and forces (``r_n = normal_force``, ``r_t`` the projection of ``force`` on
+the tangent basis), exactly as written (floats are written with ``repr``).
+The file does not hold the rest, which takes its defaults: masses (density
+2600), spins, loads, the cell's stress, and the boundary bodies' geometry and
+DOF kinds. A boundary body is rebuilt as a *fixed* planar wall through its
+contacts (the plane ``x_j - (R_j + gap) n`` with the contacts' common normal;
+contacts with different normals, i.e. a cylinder, are an error), and a
+periodic cell must be passed as ``cell=`` (the file only holds the images of
+the contacts that cross it, from which the shifts are recovered). Boundary
+bodies without contacts are not in the file.
+``meta["not_in_file"]`` lists what was defaulted.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..network import ContactNetwork
+from ..bodies import Wall
+from ..errors import FormatError, NetworkError
+from ..network import ContactNetwork, PeriodicCell
 from ._files import PathLike, atomic_write
+from ._vtk_legacy import DataArray, LegacyVTK, legacy_header, read_legacy_vtk
 
-__all__ = ["write_vtk", "write_vtp", "polydata"]
+__all__ = ["write_vtk", "write_vtp", "polydata", "read_vtk", "sniff"]
+
+TITLE = "contactopt network:"
+"""Start of the title line of :func:`write_vtk`'s files (what :func:`sniff` recognises)."""
 
 
 def polydata(network: ContactNetwork) -> tuple[NDArray[np.float64], NDArray[np.int64],
@@ -150,3 +174,133 @@ def write_vtp(network: ContactNetwork, path: PathLike) -> Path:
         fh.write("</Piece>\n</PolyData>\n</VTKFile>\n")
 
     return atomic_write(path, write)
+
+
+def sniff(path: Path, head: str) -> str | None:
+    """``"vtk"`` for a legacy ASCII file written by :func:`write_vtk` (its title line)."""
+    info = legacy_header(head)
+    return "vtk" if info is not None and info[2] == "ASCII" and info[1].startswith(TITLE) else None
+
+
+def _array(vtk: LegacyVTK, data: dict[str, DataArray], name: str, section: str) -> DataArray:
+    if name not in data:
+        raise FormatError(f"{vtk.path}: no {section} array {name!r} (found {sorted(data)}); expected a file written by "
+                          "contactopt's write_vtk")
+    return data[name]
+
+
+def _ints(vtk: LegacyVTK, arr: DataArray) -> NDArray[np.int64]:
+    vals = arr.values[:, 0]
+    out = vals.astype(np.int64)
+    bad = np.flatnonzero(out != vals)
+    if bad.size:
+        raise FormatError(f"{vtk.path}: line {int(arr.lines[bad[0]])}, array {arr.name!r}: {float(vals[bad[0]])!r} is "
+                          "not an integer")
+    return out
+
+
+def read_vtk(path: PathLike, *, cell: PeriodicCell | None = None) -> ContactNetwork:
+    """Read a legacy ``.vtk`` file written by :func:`write_vtk` (module docstring).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    cell : PeriodicCell, optional
+        The periodic cell, which the file does not hold; needed when contacts
+        cross it (their lines end at an image of j).
+
+    Returns
+    -------
+    ContactNetwork
+        With the file's forces when it has them; ``meta["not_in_file"]``
+        lists the fields that took their defaults.
+
+    Raises
+    ------
+    FormatError
+        For a file that is not one of :func:`write_vtk`'s (missing arrays,
+        inconsistent ends), a cylinder boundary, or contacts across a
+        periodic boundary without ``cell=``.
+    """
+    vtk = read_legacy_vtk(path)
+    m = re.search(r"(\d)D\s*$", vtk.title)
+    if not vtk.title.startswith(TITLE) or m is None or m.group(1) not in "23":
+        raise FormatError(f"{vtk.path}: line 2: title {vtk.title!r}; expected '{TITLE} ... particles, ... contacts, 2D|3D' "
+                          "(a file written by contactopt's write_vtk)")
+    d = int(m.group(1))
+    pd, cd = vtk.point_data, vtk.cell_data
+    particle = _ints(vtk, _array(vtk, pd, "particle", "POINT_DATA"))
+    n_p = int(particle.sum())
+    if not (np.all(particle[:n_p] == 1) and np.all(particle[n_p:] == 0)):
+        raise FormatError(f"{vtk.path}: array 'particle' must be 1 for the first points (the particles) and 0 for the "
+                          "extra points after them")
+    lines = vtk.cells.get("LINES")
+    n_c = 0 if lines is None else len(lines)
+    if lines is not None and np.any(lines.sizes != 2):
+        raise FormatError(f"{vtk.path}: line {int(lines.lines[np.flatnonzero(lines.sizes != 2)[0]])}: a contact line "
+                          "must join two points")
+    ends = np.zeros((0, 2), dtype=np.int64) if lines is None else lines.connectivity.reshape(-1, 2)
+    x = vtk.points[:n_p, :d]
+    radii = _array(vtk, pd, "radius", "POINT_DATA").values[:n_p, 0]
+    ids = _ints(vtk, _array(vtk, pd, "id", "POINT_DATA"))[:n_p]
+    vel = _array(vtk, pd, "velocity", "POINT_DATA").values[:n_p, :d]
+    if n_c:
+        pairs = np.column_stack([_ints(vtk, _array(vtk, cd, "i", "CELL_DATA")),
+                                 _ints(vtk, _array(vtk, cd, "j", "CELL_DATA"))])
+        normals = _array(vtk, cd, "normal", "CELL_DATA").values[:, :d]
+        gaps = _array(vtk, cd, "gap", "CELL_DATA").values[:, 0]
+        mu = _array(vtk, cd, "mu", "CELL_DATA").values[:, 0]
+        wall = _ints(vtk, _array(vtk, cd, "wall", "CELL_DATA")) == 1
+    else:
+        pairs, normals, gaps = np.zeros((0, 2), dtype=np.int64), np.zeros((0, d)), np.zeros(0)
+        mu, wall = np.zeros(0), np.zeros(0, dtype=bool)
+    line_of = np.zeros(0, dtype=np.int64) if lines is None else lines.lines
+    boundaries = []
+    for k in range(n_p, int(pairs[:, 0].max(initial=n_p - 1)) + 1):
+        mine = np.flatnonzero(pairs[:, 0] == k)
+        if not mine.size:
+            raise FormatError(f"{vtk.path}: boundary body {k} has no contact in the file, so its geometry is unknown")
+        nrm = normals[mine]
+        if np.abs(nrm - nrm[0]).max() > 1e-9:
+            a = int(mine[np.flatnonzero(np.abs(nrm - nrm[0]).max(axis=1) > 1e-9)[0]])
+            raise FormatError(f"{vtk.path}: line {int(line_of[a])}: boundary body {k}'s contacts have different "
+                              "normals (a cylinder?); the VTK file holds no boundary geometry, read the .npz or .json")
+        a0 = int(mine[0])
+        j0 = int(pairs[a0, 1])
+        plane = x[j0] - (radii[j0] + gaps[a0]) * nrm[0]
+        boundaries.append(Wall(plane, nrm[0] / np.linalg.norm(nrm[0]), "fixed", name=f"wall {k - n_p}"))
+    shifts = np.zeros((n_c, d), dtype=np.int64)
+    image = ~wall & (ends[:, 1] >= n_p) if n_c else np.zeros(0, dtype=bool)
+    if np.any(image):
+        a = int(np.flatnonzero(image)[0])
+        if cell is None:
+            raise FormatError(f"{vtk.path}: line {int(line_of[a])}: contact {a} ends at a periodic image of body "
+                              f"{int(pairs[a, 1])}; the VTK file holds no cell: pass cell=PeriodicCell(lo, hi, periodic)")
+        delta = vtk.points[ends[image, 1], :d] - x[pairs[image, 1]]
+        shifts[image] = np.round(delta / cell.lengths).astype(np.int64)
+        off = np.abs(delta - shifts[image] * cell.lengths).max(axis=1)
+        if off.max() > 1e-9 * cell.lengths.max():
+            a = int(np.flatnonzero(image)[int(np.argmax(off))])
+            raise FormatError(f"{vtk.path}: line {int(line_of[a])}: contact {a} ends {float(off.max()):.3g} away from "
+                              f"every image of body {int(pairs[a, 1])} in the cell {cell.lengths.tolist()}")
+    points = None
+    if np.any(wall):
+        image_j = x[pairs[:, 1]] + (0.0 if cell is None else shifts * cell.lengths)
+        points = image_j - (radii[pairs[:, 1]] + 0.5 * gaps)[:, None] * normals  # the network's default
+        points[wall] = vtk.points[ends[wall, 0], :d]
+    missing = ["masses", "inertia", "spins", "loads", "torques", "boundary DOF kinds, loads and masses",
+               "boundary bodies without contacts"]
+    if cell is not None:
+        missing.append("cell (given as cell=)")
+    meta = {"format": "vtk", "source": str(vtk.path), "not_in_file": missing}
+    try:
+        net = ContactNetwork(x, radii, pairs, velocities=vel, ids=ids, boundaries=boundaries, normals=normals,
+                             points=points, gaps=gaps, mu=mu, shifts=shifts, cell=cell, meta=meta)
+    except NetworkError as exc:
+        raise FormatError(f"{vtk.path}: the file does not describe a valid network: {exc}") from exc
+    if "normal_force" not in cd or "force" not in cd:
+        return net
+    r = np.zeros((n_c, d))
+    r[:, 0] = cd["normal_force"].values[:, 0]
+    r[:, 1:] = np.einsum("akl,al->ak", net.basis[:, 1:], cd["force"].values[:, :d])
+    return net.replace(forces=r)

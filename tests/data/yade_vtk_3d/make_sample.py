@@ -6,7 +6,8 @@
 # Law2_ScGeom_FrictPhys_CundallStrack: linear normal and tangential springs, Coulomb slip; numerical
 # damping 0.2 in NewtonIntegrator, no viscosity), periodic cell. Random loose start in a cube (phi = 0.3,
 # seeded), isotropic compression by PeriTriaxController to 1e5 Pa (each side controlled on its own, so the
-# final cell is nearly, not exactly, cubic), held there until the unbalanced force is below 1e-4. The final state is then written three ways, with no step in between:
+# final cell is nearly, not exactly, cubic), held there until the unbalanced force is below 1e-4.
+# The final state is then written three ways, with no step in between:
 #   vtk/        VTKExporter spheres (what: id, mass, vel, angVel), interactions (what: id1, id2, fn, ft,
 #               cp, mu), periodic cell, + params.json        -> contactopt.read(... "vtk")
 #   vtk_plain/  VTKExporter spheres (no what) and interactions with only the force vectors
