@@ -130,7 +130,7 @@ def _kind(path: Path, keys: list[list[str]], dataset: str) -> str | None:
     if (len(cell_blocks) == 1 and cell_blocks[0][0].upper() == "LINES" and len(cell_blocks[0]) >= 2
             and "POINT_DATA" not in first and names & set(NORMAL_FIELDS)):
         points = [k for k in keys if k[0].upper() == "POINTS"]
-        if points and len(points[0]) > 1 and points[0][1] == str(2 * int(cell_blocks[0][1])):
+        if points and len(points[0]) > 1 and cell_blocks[0][1].isdigit() and points[0][1] == str(2 * int(cell_blocks[0][1])):
             return "intrs"
     return None
 
@@ -205,7 +205,9 @@ def _ids(vtk: LegacyVTK, arr: DataArray, what: str) -> NDArray[np.int64]:
     return ints
 
 
-def _cell(spheres: LegacyVTK, peri: LegacyVTK | None, cell: ArrayLike | None) -> tuple[NDArray[np.float64] | None, str]:
+def _cell(peri: LegacyVTK | None, cell: ArrayLike | None) -> tuple[NDArray[np.float64] | None, str]:
+    """Cell lengths (or None) and where they came from: ``cell=``, checked
+    against the periCell file, or the file (a diagonal hSize)."""
     from_file = None
     if peri is not None:
         x = peri.points
@@ -351,7 +353,7 @@ def read_yade_vtk(paths: Sequence[Path], *, mu: float | None = None, density: fl
     masses = rho * 4.0 / 3.0 * np.pi * radii**3 if mass_arr is None else mass_arr.values[:, 0]
     vel = _field(sph, sph.point_data, "vel", 3)
     spin = _field(sph, sph.point_data, "angVel", 3)
-    L, cell_src = _cell(sph, peri, cell)
+    L, cell_src = _cell(peri, cell)
 
     # interactions: lines 2k -> 2k+1
     lines_blk = itr.cells["LINES"]
