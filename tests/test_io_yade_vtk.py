@@ -287,6 +287,40 @@ def test_read_packing_is_a_static_problem(net: ContactNetwork, friction: bool,
         record_property("nearest_distance", near["distance"])
 
 
+def test_swapped_interactions(tmp_path: Path, net: ContactNetwork) -> None:
+    """YADE lists id1 < id2; the same interactions listed the other way round
+    (end points, ids swapped, ft on the other body) give the same network:
+    the pair order, the tangential sign and the contact points' frame follow."""
+    d = _copy("vtk", tmp_path)
+    lines = (d / INTRS).read_text().splitlines()
+    first = _line_of(d / INTRS, "POINTS")  # rows first+1 .. first+802
+    for k in range(first, first + 802, 2):
+        lines[k], lines[k + 1] = lines[k + 1], lines[k]
+    i1, i2 = lines.index("SCALARS id1 double 1"), lines.index("SCALARS id2 double 1")
+    lines[i1], lines[i2] = "SCALARS id2 double 1", "SCALARS id1 double 1"
+    ft = lines.index("VECTORS ft double")
+    for k in range(ft + 1, ft + 402):
+        lines[k] = " ".join(v[1:] if v.startswith("-") else "-" + v for v in lines[k].split())
+    (d / INTRS).write_text("\n".join(lines) + "\n")
+    back = read(d)
+    for name in ("pairs", "shifts", "normals", "gaps", "forces", "mu"):
+        assert np.array_equal(getattr(back, name), getattr(net, name)), name
+    assert np.allclose(back.points, net.points, rtol=0, atol=1e-12)
+
+
+def test_other_field_names(tmp_path: Path, net: ContactNetwork) -> None:
+    """forceN (|normalForce|) for the normal force, no tangential array, mu= over the file's mu."""
+    d = _copy("vtk", tmp_path)
+    _edit(d / INTRS, _line_of(d / INTRS, "SCALARS fn"), "SCALARS forceN double 1")
+    _edit(d / INTRS, _line_of(d / INTRS, "VECTORS ft"), "VECTORS ftx double")
+    other = read(d, mu=0.3)
+    assert other.meta["normal_force_field"] == "forceN" and "taken as repulsive" in other.meta["conventions"]
+    assert other.meta["tangential_field"] is None and "ftx" in other.meta["unused_fields"]
+    assert np.array_equal(other.forces[:, 0], net.forces[:, 0]) and not np.any(other.forces[:, 1:])
+    assert other.meta["mu_source"] == "argument" and np.all(other.mu == 0.3)
+    assert net.meta["mu_source"].endswith("array 'mu'")
+
+
 # ------------------------------------------------------------------ bad files
 def test_truncated_points(tmp_path: Path) -> None:
     d = _copy("vtk", tmp_path)
@@ -349,6 +383,15 @@ def test_ids_and_positions_must_agree(tmp_path: Path) -> None:
     _edit(d / INTRS, _line_of(d / INTRS, "SCALARS id1"), "SCALARS idA double 1")
     line = _line_of(d / INTRS, "SCALARS id2")
     with pytest.raises(FormatError, match=rf"line {line}: array 'id2' without its partner; export both id1 and id2"):
+        read(d)
+
+
+def test_large_ids(tmp_path: Path) -> None:
+    d = _copy("vtk", tmp_path)
+    line = _line_of(d / SPHERES, "SCALARS id") + 2 + 4  # sphere 4
+    _edit(d / SPHERES, line, "1.23457e+06")
+    with pytest.raises(FormatError, match=rf"line {line}, array 'id': id 1234570 is above 999999, which VTKExporter's "
+                                          "%g rounds; export without ids"):
         read(d)
 
 
