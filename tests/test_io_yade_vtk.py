@@ -241,10 +241,36 @@ def test_sniff_and_folders(tmp_path: Path) -> None:
     assert back.meta["ignored_files"] == [str(d / cps.name)]
     assert back.n_contacts == 401
     assert cio.FORMATS["yade-vtk"].writer is None
-    # a second snapshot in the folder: say which files compete
-    shutil.copy(d / SPHERES, d / "packing-spheres-00000001.vtk")
-    with pytest.raises(FormatError, match=r"expected one spheres file .* got 2 spheres .* pass the files of one "
-                                          "snapshot"):
+
+
+def test_snapshots(tmp_path: Path, net: ContactNetwork) -> None:
+    """A series of exports in one folder: spheres and interactions paired by
+    number (default the last), the periCell numbered N + 1 (else N)."""
+    d = _copy("vtk", tmp_path)
+    assert read(d).meta["snapshot"] == 0
+    line = _line_of(d / INTRS, "SCALARS fn") + 2
+    for name in (SPHERES, INTRS):
+        shutil.copy(d / name, d / name.replace("00000000", "00000001"))
+    _edit(d / INTRS.replace("00000000", "00000001"), line, "123.5")  # snapshot 1 differs in its first force
+    cell2 = d / CELL.replace("00000001", "00000002")
+    shutil.copy(d / CELL, cell2)
+    last = read(d)
+    assert last.meta["snapshot"] == 1 and last.meta["files"][2] == str(cell2)
+    assert str(d / SPHERES) in last.meta["ignored_files"] and str(d / CELL) in last.meta["ignored_files"]
+    # a wrong cell for snapshot 1 shows in the end points
+    lines = cell2.read_text().splitlines()
+    cell2.write_text("\n".join(lines[:6] + [" ".join(repr(2 * float(v)) for v in row.split()) for row in lines[6:14]]
+                               + lines[14:]) + "\n")
+    with pytest.raises(FormatError, match=r"packing-intrs-00000001.vtk: line \d+: first end point .* the spheres and "
+                                          "interactions files are not of the same state"):
+        read(d)
+    first = read(d, snapshot=0)
+    assert first.meta["files"] == [str(d / SPHERES), str(d / INTRS), str(d / CELL)]
+    assert first.forces[0, 0] != 123.5 and 123.5 in last.forces[:, 0]
+    with pytest.raises(FormatError, match=r"snapshot: no spheres and interactions files numbered 7; available: \[0, 1\]"):
+        read(d, snapshot=7)
+    shutil.copy(d / SPHERES, d / "other-spheres-00000001.vtk")
+    with pytest.raises(FormatError, match=r"two spheres files numbered 1: .* pass the files of one export"):
         read(d)
 
 
@@ -417,7 +443,8 @@ def test_no_normal_force(tmp_path: Path) -> None:
     d = _copy("vtk", tmp_path)
     line, _ = _block(d / INTRS, "SCALARS fn")
     _edit(d / INTRS, line, "SCALARS kn double 1")
-    with pytest.raises(FormatError, match=r"got 1 spheres .*, 0 intrs"):
+    with pytest.raises(FormatError, match=r"expected a spheres file .* and an interactions file .* a normal force array "
+                                          r"fn/normalForce/forceN\), got 1 spheres, 0 intrs, 1 periCell"):
         read_yade_vtk(sorted(d.iterdir()))
 
 

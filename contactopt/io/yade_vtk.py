@@ -38,6 +38,17 @@ Expected files
 Other arrays are ignored (listed in ``meta["unused_fields"]``), and so are
 other files (a ``-cps-`` contact-point file, ...; ``meta["ignored_files"]``).
 
+Snapshots
+---------
+A ``PyRunner`` that calls the exporter repeatedly leaves a series
+``<base>-spheres-00000000.vtk``, ``-00000001``, ... in one folder. The reader
+pairs the spheres and interactions files by that number, ``snapshot=N``
+(default: the last number with both), and ignores the others. YADE numbers
+``exportPeriodicCell`` with the interactions' counter, which
+``exportInteractions`` has already advanced when the cell is exported after
+it (as in the recipe below): of several periodic-cell files, the one numbered
+``N + 1`` is taken, else ``N``. ``meta["snapshot"]`` is the number read.
+
 The lines of YADE Python that write them (at the end of a periodic run, only
 spheres in ``O.bodies``)::
 
@@ -78,6 +89,7 @@ and let the reader match by position). ``meta["precision"]`` says so.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -102,6 +114,7 @@ INTERACTION_FIELDS = {"id1": 1, "id2": 1, "fn": 1, "normalForce": 3, "forceN": 1
 NORMAL_FIELDS = ("fn", "normalForce", "forceN")
 TANGENTIAL_FIELDS = ("ft", "shearForce")
 MAX_EXACT_ID = 999999  # the largest integer %g prints exactly
+_SNAPSHOT = re.compile(r"-(?:spheres|intrs|periCell)-(\d+)\.vtk$")
 PRECISION = ("VTKExporter writes %g (6 significant digits): positions, radii, masses, forces and the cell are rounded "
              "to a relative 5e-6; gaps rebuilt from them are good to ~5e-6 max|x|")
 CONVENTIONS = ("fn = normalForce . normal (id1 -> id2), ft = -shearForce on id1: force on id2 = fn n - ft "
@@ -150,8 +163,9 @@ def sniff(path: Path, head: str) -> str | None:
     return None if kind is None else "yade-vtk"
 
 
-def _roles(paths: Sequence[Path]) -> tuple[dict[str, LegacyVTK], list[str]]:
-    found: dict[str, list[LegacyVTK]] = {"spheres": [], "intrs": [], "periCell": []}
+def _roles(paths: Sequence[Path]) -> tuple[dict[str, list[Path]], list[str]]:
+    """The candidate spheres, interactions and periodic-cell files (by content), and the ignored files."""
+    found: dict[str, list[Path]] = {"spheres": [], "intrs": [], "periCell": []}
     ignored: list[str] = []
     for p in paths:
         if p.name == "params.json":
@@ -161,24 +175,69 @@ def _roles(paths: Sequence[Path]) -> tuple[dict[str, LegacyVTK], list[str]]:
         if info is None:
             ignored.append(str(p))
             continue
-        vtk = read_legacy_vtk(p)  # BINARY and malformed files are errors here
-        kind = _kind(p, keyword_lines(p), vtk.dataset)
-        if kind is None and "-spheres-" in p.name and vtk.dataset == "POLYDATA" and not vtk.cells:
-            where = f"POINT_DATA arrays {list(vtk.point_data)}" if vtk.point_data else "no POINT_DATA"
-            raise FormatError(f"{p}: line {vtk.points_line}: a spheres file without a 'radius' array ({where}); "
-                              "expected POINT_DATA with SCALARS radius first, as exportSpheres writes it")
+        if info[2] != "ASCII":
+            read_legacy_vtk(p)  # raises the error that names the mode (BINARY: only ASCII files are read)
+        kind = _kind(p, keyword_lines(p), info[3])
+        if kind is None and "-spheres-" in p.name and info[3] == "POLYDATA":
+            vtk = read_legacy_vtk(p)
+            if not vtk.cells:
+                where = f"POINT_DATA arrays {list(vtk.point_data)}" if vtk.point_data else "no POINT_DATA"
+                raise FormatError(f"{p}: line {vtk.points_line}: a spheres file without a 'radius' array ({where}); "
+                                  "expected POINT_DATA with SCALARS radius first, as exportSpheres writes it")
         if kind in found:
-            found[kind].append(vtk)
+            found[kind].append(p)
         else:
             ignored.append(str(p))
-    if len(found["spheres"]) != 1 or len(found["intrs"]) != 1 or len(found["periCell"]) > 1:
-        got = ", ".join(f"{len(v)} {k} ({[str(f.path) for f in v]})" for k, v in found.items())
+    if not found["spheres"] or not found["intrs"]:
+        got = ", ".join(f"{len(v)} {k}" for k, v in found.items())
         raise FormatError(
-            f"yade-vtk: expected one spheres file (POLYDATA, point data 'radius' first), one interactions file "
-            f"(POLYDATA, two points per line, a normal force array {'/'.join(NORMAL_FIELDS)}) and at most one "
-            f"periodic-cell file, got {got} among {[str(p) for p in paths]}; pass the files of one snapshot"
+            f"yade-vtk: expected a spheres file (POLYDATA, point data 'radius' first) and an interactions file "
+            f"(POLYDATA, two points per line, a normal force array {'/'.join(NORMAL_FIELDS)}), got {got} among "
+            f"{[str(p) for p in paths]}"
         )
-    return {k: v[0] for k, v in found.items() if v}, ignored
+    return found, ignored
+
+
+def _number(path: Path) -> int | None:
+    m = _SNAPSHOT.search(path.name)
+    return None if m is None else int(m.group(1))
+
+
+def _snapshot(found: dict[str, list[Path]], snapshot: int | None) -> tuple[dict[str, Path], int | None]:
+    """The files of one snapshot (module docstring, "Snapshots")."""
+    if snapshot is None and len(found["spheres"]) == 1 and len(found["intrs"]) == 1 and len(found["periCell"]) <= 1:
+        return {k: v[0] for k, v in found.items() if v}, _number(found["intrs"][0])
+    by_number: dict[str, dict[int, Path]] = {}
+    for kind, files in found.items():
+        numbered: dict[int, Path] = {}
+        for p in files:
+            n = _number(p)
+            if n is None:
+                raise FormatError(f"yade-vtk: {p} has no snapshot number (<base>-{kind}-NNNNNNNN.vtk), so it cannot be "
+                                  f"paired among {len(files)} {kind} files; pass the files of one snapshot")
+            if n in numbered:
+                raise FormatError(f"yade-vtk: two {kind} files numbered {n}: {numbered[n]} and {p}; pass the files of "
+                                  "one export")
+            numbered[n] = p
+        by_number[kind] = numbered
+    common = sorted(set(by_number["spheres"]) & set(by_number["intrs"]))
+    if not common:
+        raise FormatError(f"yade-vtk: no spheres and interactions files with the same snapshot number (spheres "
+                          f"{sorted(by_number['spheres'])}, interactions {sorted(by_number['intrs'])})")
+    number = common[-1] if snapshot is None else int(snapshot)
+    if number not in common:
+        raise FormatError(f"snapshot: no spheres and interactions files numbered {number}; available: {common}")
+    out = {"spheres": by_number["spheres"][number], "intrs": by_number["intrs"][number]}
+    cells = by_number["periCell"]
+    if len(cells) == 1:
+        out["periCell"] = next(iter(cells.values()))
+    elif cells:
+        pick = number + 1 if number + 1 in cells else number
+        if pick not in cells:
+            raise FormatError(f"yade-vtk: no periodic-cell file numbered {number + 1} or {number} for snapshot {number} "
+                              f"(periCell numbers {sorted(cells)}); pass the files, or cell=")
+        out["periCell"] = cells[pick]
+    return out, number
 
 
 def _field(vtk: LegacyVTK, data: dict[str, DataArray], name: str, n_comp: int) -> DataArray | None:
@@ -282,7 +341,7 @@ def _images(x: NDArray[np.float64], radii: NDArray[np.float64], ends: NDArray[np
     bad = np.flatnonzero(off > tol * radii[k])
     if bad.size:
         e = int(bad[0])
-        hint = "" if L is not None else "; a periodic packing needs the periCell file or cell="
+        hint = " (or the cell is not theirs)" if L is not None else "; a periodic packing needs the periCell file or cell="
         raise FormatError(f"{path}: line {int(lines[e])}: {which} end point {ends[e].tolist()} is {float(off[e]):.3g} "
                           f"from the centre of sphere id {int(ids[k[e]])} (more than tol={tol:g} times its radius): "
                           f"the spheres and interactions files are not of the same state{hint}")
@@ -290,7 +349,7 @@ def _images(x: NDArray[np.float64], radii: NDArray[np.float64], ends: NDArray[np
 
 
 def read_yade_vtk(paths: Sequence[Path], *, mu: float | None = None, density: float | None = None,
-                  cell: ArrayLike | None = None, tol: float = 1e-3) -> ContactNetwork:
+                  cell: ArrayLike | None = None, tol: float = 1e-3, snapshot: int | None = None) -> ContactNetwork:
     """Read YADE VTKExporter files into a network with the file's forces (module docstring).
 
     Parameters
@@ -312,6 +371,10 @@ def read_yade_vtk(paths: Sequence[Path], *, mu: float | None = None, density: fl
         An end point of an interaction belongs to a sphere when it lies within
         ``tol * radius`` of the sphere's centre (modulo the cell):
         ``|e - x - k L| <= tol R``. The ``%g`` rounding is at most ``5e-6 |x|``.
+    snapshot : int, optional
+        Which export to read when ``paths`` hold several (the ``NNNNNNNN`` of
+        the file names); default the last one with both a spheres and an
+        interactions file (module docstring, "Snapshots").
 
     Returns
     -------
@@ -329,8 +392,11 @@ def read_yade_vtk(paths: Sequence[Path], *, mu: float | None = None, density: fl
     if not tol > 0:
         raise FormatError(f"tol: expected a positive number, got {tol!r}")
     params = _sidecar(list(paths))
-    files, ignored = _roles(paths)
-    sph, itr, peri = files["spheres"], files["intrs"], files.get("periCell")
+    found, ignored = _roles(paths)
+    chosen, number = _snapshot(found, snapshot)
+    ignored += [str(p) for files in found.values() for p in files if p not in chosen.values()]
+    sph, itr = read_legacy_vtk(chosen["spheres"]), read_legacy_vtk(chosen["intrs"])
+    peri = read_legacy_vtk(chosen["periCell"]) if "periCell" in chosen else None
     radius = _field(sph, sph.point_data, "radius", 1)
     assert radius is not None  # _roles checked it
     x = sph.points
@@ -450,6 +516,7 @@ def read_yade_vtk(paths: Sequence[Path], *, mu: float | None = None, density: fl
         "mu_source": mu_src,
         "unused_fields": unused,
         "ignored_files": ignored,
+        "snapshot": number,
     }
     if params:
         meta["params"] = params
