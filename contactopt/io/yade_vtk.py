@@ -350,7 +350,7 @@ def _images(x: NDArray[np.float64], radii: NDArray[np.float64], ends: NDArray[np
 
 def read_yade_vtk(paths: Sequence[Path], *, mu: float | None = None, density: float | None = None,
                   cell: ArrayLike | None = None, tol: float = 1e-3, snapshot: int | None = None) -> ContactNetwork:
-    """Read YADE VTKExporter files into a network with the file's forces (module docstring).
+    r"""Read YADE VTKExporter files into a network with the file's forces (module docstring).
 
     Parameters
     ----------
@@ -388,6 +388,23 @@ def read_yade_vtk(paths: Sequence[Path], *, mu: float | None = None, density: fl
         Missing or malformed files (see :mod:`contactopt.io._vtk_legacy`),
         missing arrays, ids not in the spheres file, end points that match no
         sphere or two, a periodic image that is not the minimum image.
+
+    Notes
+    -----
+    For interaction ``k`` with end points ``e_1, e_2`` matched to spheres
+    ``a, b`` (wrapped centres ``x_a, x_b``) at images ``e_1 = x_a + k_1 L``,
+    ``e_2 = x_b + k_2 L``, the branch vector, normal and force on ``b`` are
+
+    .. math::
+
+        \mathbf b = \mathbf x_b + (\mathbf k_2 - \mathbf k_1) \odot \mathbf L - \mathbf x_a, \qquad
+        \mathbf n = \mathbf b / |\mathbf b|, \qquad
+        \mathbf f_b = f_n \mathbf n + \mathbf F_s = f_n \mathbf n - \mathbf f_t ,
+
+    with ``F_s`` YADE's ``shearForce``; contactopt keeps ``r_n = f_n`` and
+    ``r_t = T^T f_b`` (``T`` the tangent basis of :mod:`contactopt.frames`),
+    with the signs flipped when the pair is stored as ``(b, a)``. With a
+    ``normalForce`` vector ``F_n``, ``f_n = F_n . n``.
     """
     if not tol > 0:
         raise FormatError(f"tol: expected a positive number, got {tol!r}")
