@@ -303,6 +303,19 @@ def test_lammps_dump_round_trip_2d(tmp_path: Path) -> None:
     assert np.allclose(back.forces, net.forces, rtol=0, atol=1e-12 * np.abs(net.forces).max())
 
 
+def test_lammps_dump_ids_are_positive(tmp_path: Path) -> None:
+    """A network with ids 0..n-1 is written with LAMMPS ids 1..n (LAMMPS rejects 0)."""
+    net = read(DATA / "lammps_2d_N500")
+    zero_based = net.replace(ids=np.arange(net.n_particles))
+    write(zero_based, tmp_path / "out", format="lammps")
+    atoms, _, _ = _dump(tmp_path / "out" / "particles.dump")
+    contacts, _, _ = _dump(tmp_path / "out" / "contacts.dump")
+    assert atoms[:, 0].min() == 1 and np.array_equal(atoms[:, 0], np.arange(1, net.n_particles + 1))
+    assert np.array_equal(contacts[:, :2] - 1, zero_based.pairs)
+    back = read(tmp_path / "out")
+    assert np.array_equal(back.pairs, net.pairs) and np.array_equal(back.ids, zero_based.ids + 1)
+
+
 @pytest.mark.parametrize("case", ["lmgc90_2d_N1000", "yade_3d_N500"])
 @pytest.mark.parametrize("fmt,name", [("csv", "tables"), (None, "p.npz"), (None, "p.json"), (None, "p.graphml")])
 def test_exact_formats_keep_dem_networks(tmp_path: Path, case: str, fmt: str | None, name: str) -> None:

@@ -353,6 +353,14 @@ def _xyz(values: NDArray[np.float64]) -> NDArray[np.float64]:
     return values if values.shape[1] == 3 else np.column_stack([values, np.zeros(values.shape[0])])
 
 
+def lammps_ids(network: ContactNetwork) -> tuple[NDArray[np.int64], str]:
+    """Atom ids for a LAMMPS file, which must be positive: the network's ids
+    when they all are, else ``1..n`` in particle order; and a note saying which."""
+    if np.all(network.ids > 0):
+        return network.ids, "network ids"
+    return np.arange(1, network.n_particles + 1), "ids 1..n in particle order (network ids include <= 0)"
+
+
 def write_dump_header(fh: IO[Any], timestep: int, what: str, n: int, lo: NDArray[np.float64],
                       hi: NDArray[np.float64], flags: list[str], columns: str) -> None:
     fh.write(f"ITEM: TIMESTEP\n{timestep}\nITEM: NUMBER OF {what}\n{n}\nITEM: BOX BOUNDS {' '.join(flags)}\n")
@@ -367,7 +375,10 @@ def write_lammps(network: ContactNetwork, path: PathLike, timestep: int = 0) -> 
     The contact dump uses the default compute layout (:data:`DEFAULT_COMPUTES`):
     ``c_pr[1] c_pr[2]`` = atom ids, ``c_pl[1..5]`` = dist, force (``r_n``),
     and the tangential force on atom 1. Only particle--particle contacts can
-    be written (``compute pair/local`` has no walls).
+    be written (``compute pair/local`` has no walls). Atom ids are the
+    network's when all are positive, else ``1..n`` in particle order
+    (:func:`lammps_ids`; LAMMPS rejects ids <= 0). External loads are not
+    written: a dump holds no loads.
 
     Raises
     ------
@@ -384,13 +395,14 @@ def write_lammps(network: ContactNetwork, path: PathLike, timestep: int = 0) -> 
     lo, hi, flags = _box(network)
     x, v = _xyz(network.positions), _xyz(network.velocities)
     w = network.spins if network.dim == 3 else np.column_stack([np.zeros((network.n_particles, 2)), network.spins])
+    ids, _ = lammps_ids(network)
 
     def atoms(fh: IO[Any]) -> None:
         write_dump_header(fh, timestep, "ATOMS", network.n_particles, lo, hi, flags,
                           "id x y z radius mass vx vy vz omegax omegay omegaz")
         for p in range(network.n_particles):
             vals = [*x[p], network.radii[p], network.masses[p], *v[p], *w[p]]
-            fh.write(f"{int(network.ids[p])} " + " ".join(repr(float(c)) for c in vals) + "\n")
+            fh.write(f"{int(ids[p])} " + " ".join(repr(float(c)) for c in vals) + "\n")
 
     r = network.forces
     f_on_j = np.einsum("akl,ak->al", network.basis[:, 1:], r[:, 1:])
@@ -403,6 +415,6 @@ def write_lammps(network: ContactNetwork, path: PathLike, timestep: int = 0) -> 
         for a in range(network.n_contacts):
             i, j = network.pairs[a]
             vals = [dist[a], r[a, 0], *p1[a]]
-            fh.write(f"{int(network.ids[i])} {int(network.ids[j])} " + " ".join(repr(float(c)) for c in vals) + "\n")
+            fh.write(f"{int(ids[i])} {int(ids[j])} " + " ".join(repr(float(c)) for c in vals) + "\n")
 
     return [atomic_write(folder / "particles.dump", atoms), atomic_write(folder / "contacts.dump", contacts)]

@@ -63,7 +63,7 @@ from numpy.typing import NDArray
 from ..errors import FormatError
 from ..network import ContactNetwork, PeriodicCell
 from ._files import PathLike, atomic_write
-from .lammps import _box, _xyz
+from .lammps import _box, _xyz, lammps_ids
 
 __all__ = ["write_lammps_data", "read_lammps_data", "sniff"]
 
@@ -82,8 +82,7 @@ def write_lammps_data(network: ContactNetwork, path: PathLike) -> Path:
     Path
     """
     lo, hi, flags = _box(network)
-    ids = network.ids if np.all(network.ids > 0) else np.arange(1, network.n_particles + 1)
-    id_note = "network ids" if np.all(network.ids > 0) else "ids 1..n in particle order (network ids include <= 0)"
+    ids, id_note = lammps_ids(network)
     x, v = _xyz(network.positions), _xyz(network.velocities)
     w = network.spins if network.dim == 3 else np.column_stack([np.zeros((network.n_particles, 2)), network.spins])
     density = network.masses / (4.0 / 3.0 * np.pi * network.radii**3)
