@@ -86,6 +86,7 @@ from ..errors import ContactoptError
 from ..network import ContactNetwork
 from ..stress import eq8_check, fabric_split, shear_contribution, stress_state
 from ..structure import FORCE_FLOOR, coordination, force_carrying, geometric_contacts
+from ._input import add_input_arguments, read_input
 
 __all__ = ["HELP", "add_arguments", "run", "analyse_network", "format_report", "write_figures"]
 
@@ -93,7 +94,7 @@ HELP = "force-network statistics (P(N/<N>), fits, weak/strong, stress, q/p) of a
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", help="network file with forces (any format contactopt.read knows)")
+    add_input_arguments(p, "network file(s) or DEM export folder, with forces (any format contactopt.read knows)")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
     p.add_argument("--figures", metavar="DIR", default=None, help="write the figures into DIR")
     p.add_argument("--figure-format", choices=("png", "pdf"), default="png", help="figure file type (default png)")
@@ -314,21 +315,20 @@ def format_report(rep: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import io as cio
-
+    name = " ".join(args.files)
     try:
-        net = cio.read(args.file)
+        net = read_input(args.files, args.format_in, args.option)
         rep = analyse_network(net, xi=args.xi, exclude_walls=args.exclude_walls, floor=args.floor,
                               x_min=args.x_min, n_boot=args.n_boot, seed=args.seed, volume=_volume(args.volume))
         rep["figures"] = write_figures(net, rep, args.figures, args.figure_format) if args.figures else []
     except ContactoptError as exc:
-        print(f"contactopt analyse: {args.file}: {exc}", file=sys.stderr)
+        print(f"contactopt analyse: {name}: {exc}", file=sys.stderr)
         return 2
-    rep = {"file": args.file, **rep}
+    rep = {"file": name, **rep}
     if args.json:
         json.dump(_clean(rep), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write("\n")
     else:
-        print(f"{args.file}")
+        print(name)
         print(format_report(rep))
     return 0

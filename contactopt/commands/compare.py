@@ -1,4 +1,4 @@
-"""``contactopt compare [FILE]``: every static method on one network, side by side.
+"""``contactopt compare [FILE...]``: every static method on one network, side by side.
 
 For each (method, formulation) pair that can solve the network, the status,
 contactopt's own residual and cone violation, time and iterations, and how far
@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptionError
+from ._input import add_input_arguments, read_input
 
 HELP = "compare every static method on one network (status, residual, time, force spread)"
 
@@ -42,7 +43,7 @@ PAIRS = (
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", nargs="?", default=None, help="network file (default: a small Fig. 8 lattice)")
+    add_input_arguments(p, "network file(s) or DEM export folder (default: a small Fig. 8 lattice)", optional=True)
     p.add_argument("--nx", type=int, default=20)
     p.add_argument("--ny", type=int, default=14)
     p.add_argument("--seed", type=int, default=0)
@@ -80,10 +81,14 @@ def compare(network: Any, friction: bool = False, tol: float = 1e-6) -> list[dic
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.file:
-        from .. import io as cio
+    if args.files:
+        from ..errors import ContactoptError
 
-        net = cio.read(args.file)
+        try:
+            net = read_input(args.files, args.format_in, args.option)
+        except ContactoptError as exc:
+            print(f"contactopt compare: {' '.join(args.files)}: {exc}", file=sys.stderr)
+            return 2
     else:
         from ..library import fig8_network
 

@@ -22,47 +22,28 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
+
+from ._input import add_input_arguments, read_input
 
 HELP = "convert a network file (or a DEM export folder) to another format"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("inputs", nargs="+", metavar="IN", help="input file(s) or folder, then the output path")
-    p.add_argument("--from", dest="format_in", default=None, help="input format (default: inferred)")
+    add_input_arguments(p, "input file(s) or folder, then the output path")
     p.add_argument("--to", dest="format_out", default=None, help="output format (default: from OUT's suffix)")
-    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE", help="reader option (repeatable)")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
-
-
-def _options(items: list[str]) -> dict[str, Any]:
-    from ..errors import OptionError
-
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise OptionError(f"--option: expected KEY=VALUE, got {item!r}")
-        try:
-            out[key] = json.loads(value)
-        except ValueError:
-            out[key] = value
-    return out
 
 
 def run(args: argparse.Namespace) -> int:
     from .. import io as cio
     from ..errors import ContactoptError
 
-    if len(args.inputs) < 2:
+    if len(args.files) < 2:
         print("convert: give at least one input and the output path (contactopt convert IN OUT)", file=sys.stderr)
         return 2
-    *inputs, output = args.inputs
+    *inputs, output = args.files
     try:
-        opts = _options(args.option)
-        if isinstance(opts.get("ignore_columns"), list):
-            opts["ignore_columns"] = tuple(opts["ignore_columns"])
-        net = cio.read(inputs if len(inputs) > 1 else inputs[0], format=args.format_in, **opts)
+        net = read_input(inputs, args.format_in, args.option)
         written = cio.write(net, output, format=args.format_out)
     except ContactoptError as exc:
         print(f"convert: {exc}", file=sys.stderr)

@@ -1,4 +1,4 @@
-"""``contactopt solve FILE``: static forces on a network file.
+"""``contactopt solve FILE...``: static forces on a network file (or DEM export).
 
 Prints the status, contactopt's own residuals, the times, the indeterminacy
 counts and (``--bounds``) the per-contact force-bound summary; ``--out`` writes
@@ -26,11 +26,13 @@ from typing import Any
 
 import numpy as np
 
+from ._input import add_input_arguments, read_input
+
 HELP = "solve for static contact forces on a network file"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", help="network file (any format contactopt.read knows)")
+    add_input_arguments(p, "network file(s) or DEM export folder (any format contactopt.read knows)")
     p.add_argument("--formulation", default="nnls", help="nnls, feasibility, min_norm, min_compliance, nearest")
     p.add_argument("--method", default=None, help="transfer, transfer_accel, clarabel, osqp, highs, cvxpy, scipy_nnls")
     p.add_argument("--friction", action="store_true", help="Coulomb friction with the network's mu")
@@ -44,10 +46,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .. import io as cio
+    from ..errors import ContactoptError
     from ..static import solve_static
     from ..structure import structure
 
-    net = cio.read(args.file)
+    name = " ".join(args.files)
+    try:
+        net = read_input(args.files, args.format_in, args.option)
+    except ContactoptError as exc:
+        print(f"contactopt solve: {name}: {exc}", file=sys.stderr)
+        return 2
     options: dict[str, Any] = {}
     if args.stiffness is not None:
         options["stiffness"] = args.stiffness
@@ -55,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
                        tol=args.tol, max_iter=args.max_iter, options=options or None)
     st = structure(net, friction=args.friction)
     out: dict[str, Any] = {
-        "file": args.file,
+        "file": name,
         "network": {"n_particles": net.n_particles, "n_contacts": net.n_contacts, "dim": net.dim},
         "result": res.summary(),
         "structure": st.as_dict(),
@@ -79,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         json.dump(out, sys.stdout, indent=2, default=float)
         sys.stdout.write("\n")
     else:
-        print(f"{args.file}: {net}")
+        print(f"{name}: {net}")
         print(res)
         print(f"  residual {res.equilibrium_residual():.3e} <N> ({res.equilibrium_residual(relative=False):.3e} N), "
               f"||H r + F|| = {res.residual_norm():.3e} N, cone violation {res.cone_violation():.2e}")
