@@ -18,6 +18,16 @@ the cone form). ``feasibility`` has ``P = 0``;
 ``min_norm`` ``P = I``; ``min_compliance`` ``P = diag(C)``; ``nearest`` ``P = I,
 q = -r_ref``.
 
+Retry
+-----
+With ``P = 0`` (feasibility) the interior point can end on a degraded last
+step: on the LIGGGHTS box of tests/data/liggghts_walls_3d (599 contacts, 3D
+friction) Clarabel stopped ``AlmostSolved`` at 1.7e-4 <N> after its residual
+had reached 2.6e-8 one iteration earlier, at every tolerance from 1e-6 to
+1e-10. When a solve ends ``AlmostSolved``, ``InsufficientProgress`` or
+``NumericalError`` and contactopt's check rejects it, it is solved once more
+with Ruiz equilibration off (there: 8e-15 <N>); ``info["retry"]`` says so.
+
 Recover
 -------
 ``x[:n_c*m]`` are the reactions. On primal infeasibility of a constrained
@@ -61,8 +71,18 @@ _STATUS = {
 }
 
 
+_RETRY = ("AlmostSolved", "InsufficientProgress", "NumericalError")
+"""Statuses after which an unbalanced solution is solved once more with
+equilibration off (see the module docstring)."""
+
+
 def unsupported(problem: StaticProblem, formulation: str, method: str) -> str | None:
     return None
+
+
+def _admissible(problem: StaticProblem, r: NDArray[np.float64], tol: float) -> bool:
+    return bool(r.size == problem.n_contacts * problem.m and np.all(np.isfinite(r))
+                and problem.equilibrium_residual(r) <= tol and problem.cone_violation(r) <= tol)
 
 
 def _cone_blocks(problem: StaticProblem, n_x: int) -> tuple[list[sp.spmatrix], list[NDArray[np.float64]], list[Any]]:
@@ -160,13 +180,19 @@ def solve(
     import clarabel
 
     P, q, A, b, cones, n_dof = _assemble(problem, formulation, options)
-    solver = clarabel.DefaultSolver(P, q, A, b, cones, _settings(tol, max_iter, options))
-    sol = solver.solve()
-    name = str(sol.status).split(".")[-1]
-    status = _STATUS.get(name, Status.NUMERICAL_ERROR)
     n = problem.n_contacts * problem.m
+    settings = _settings(tol, max_iter, options)
+    sol = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+    name = str(sol.status).split(".")[-1]
+    info: dict[str, Any] = {}
+    if name in _RETRY and not _admissible(problem, np.asarray(sol.x, dtype=float)[:n], tol):
+        settings.equilibrate_enable = False
+        again = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+        info["retry"] = f"first solve {name}; solved again without equilibration"
+        sol, name = again, str(again.status).split(".")[-1]
+    status = _STATUS.get(name, Status.NUMERICAL_ERROR)
     x = np.asarray(sol.x, dtype=float)
-    info: dict[str, Any] = {"backend_status": name, "objective": float(sol.obj_val)}
+    info.update(backend_status=name, objective=float(sol.obj_val))
     if status is Status.INFEASIBLE and formulation != "nnls":
         z = np.asarray(sol.z, dtype=float)
         info["certificate"] = z[:n_dof]

@@ -33,7 +33,10 @@ max(|f|, |tau|/R) over the mean normal force ``<N>``. A result is ``solved``
 only when contactopt's own residual and cone violation are both <= ``tol``,
 whatever the backend said. Otherwise an infeasibility certificate is sought
 (:mod:`contactopt.static.certify`): ``infeasible`` when one verifies, else the
-backend's ``max_iter``/``numerical_error``, or ``inaccurate``.
+backend's ``max_iter``/``numerical_error``, or ``inaccurate`` -- the message
+then says whether a static solution exists (the certificate search's tight
+NNLS reached equilibrium). The method's own result is never replaced by
+another solver's.
 """
 
 from __future__ import annotations
@@ -48,7 +51,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import OptionError
 from ..network import ContactNetwork
-from .certify import find_mechanism
+from .certify import CERT_TOL, find_mechanism
 from .problem import StaticProblem
 from .result import RawSolution, StaticResult, Status
 
@@ -235,8 +238,12 @@ def _finish(
                 status = Status.NUMERICAL_ERROR
             elif status in (Status.SOLVED, Status.INFEASIBLE):
                 status = Status.INACCURATE
+            exists = (r_nnls is not None and problem.equilibrium_residual(r_nnls) <= CERT_TOL
+                      and problem.cone_violation(r_nnls) <= CERT_TOL)
             message = (f"{raw.message}; contactopt residual {problem.equilibrium_residual(r):.2e} <N>, "
-                       f"cone violation {problem.cone_violation(r):.2e} (tol {tol:g}), no certificate verified")
+                       f"cone violation {problem.cone_violation(r):.2e} (tol {tol:g}), "
+                       + ("not solved, but a static solution exists (a tight Clarabel NNLS reaches equilibrium)"
+                          if exists else "no certificate verified"))
     R = r.reshape(problem.n_contacts, problem.m) * problem.f_ref
     return StaticResult(
         r=R, status=status, message=message, method=method, formulation=formulation,
