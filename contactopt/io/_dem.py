@@ -15,9 +15,10 @@ module then
   of :mod:`contactopt.frames`; the normal force is kept as the file gives it;
 * sets the default load that makes the packing a static problem: a periodic
   cell gets the symmetric mean stress of the file's forces
-  (:func:`contactopt.assembly.cell_stress`) and particles zero loads; a
-  boundary body with loaded DOFs gets, on those DOFs, the file's total
-  reaction on it (the sum of the forces it exerts on its particles);
+  (:func:`contactopt.assembly.cell_stress`) and particles zero loads, or
+  their weight ``m g`` when the reader knows the gravity; a boundary body
+  with loaded DOFs gets, on those DOFs, the file's total reaction on it (the
+  sum of the forces it exerts on its particles);
 * records in ``meta`` the source files, the conventions used and the file
   forces' static imbalance (:func:`contactopt.io.quality.static_imbalance`).
 """
@@ -101,6 +102,7 @@ def build_network(
     cell: PeriodicCell | None = None,
     mu: float | NDArray[np.float64] = 0.0,
     density: float = 2600.0,
+    gravity: NDArray[np.float64] | None = None,
     meta: dict[str, Any] | None = None,
 ) -> ContactNetwork:
     """A network from a DEM file's rows (see the module docstring).
@@ -121,6 +123,8 @@ def build_network(
         in contactopt's tangent basis of the *listed* order (2D only).
     gaps, points : optional
         The file's own gaps / contact points (kept as given).
+    gravity : (d,) float, optional
+        Particle loads ``m g``; default zero loads.
     """
     n_c, d = pairs.shape[0], positions.shape[1]
     pr = pairs.astype(np.int64).copy()
@@ -162,6 +166,7 @@ def build_network(
             geo.positions, geo.radii, geo.pairs, masses=geo.masses, inertia=geo.inertia,
             velocities=geo.velocities, spins=geo.spins, ids=geo.ids, boundaries=bnd, normals=geo.normals,
             points=geo.points, gaps=geo.gaps, mu=geo.mu, forces=r, shifts=geo.shifts,
+            loads=None if gravity is None else geo.masses[:, None] * np.asarray(gravity, dtype=float)[None, :],
             cell=None if free_cell is None else PeriodicCell(free_cell.lo, free_cell.hi, free_cell.periodic, stress),
             meta=info,
         )
