@@ -295,7 +295,9 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
     Notes
     -----
     The minimiser is the unconstrained one ``-W^{-1} c`` if it lies in the
-    cone, the apex, or a point of the cone's surface. m = 1: ``max(0,
+    cone (returned at once), the apex (returned at once when ``c`` lies in the
+    dual cone, ``mu c_n >= |c_t|``: the optimality condition at 0), or a point
+    of the cone's surface. m = 1: ``max(0,
     -c/W)``. m = 2: the cone is polyhedral, its surface two rays ``s (1,
     +-mu)``, each minimised in closed form. m = 3: a surface point other than
     the apex satisfies the stationarity conditions of the quadratic
@@ -326,6 +328,11 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
     e[0] = 1.0
     if mu <= 0.0:  # the cone is the ray (1, 0...)
         return _ray(W, c, e)
+    ct = 0.0
+    for k in range(1, m):
+        ct += c[k] * c[k]
+    if mu * c[0] >= np.sqrt(ct):  # c in the dual cone: the apex is optimal
+        return np.zeros(m)
     best = _project(x0, mu)
     fbest = _delta(W, b, x0, best)
     fbest = _take(W, b, x0, mu, np.zeros(m), best, fbest)
@@ -333,6 +340,12 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
     Wq = W
     cq = c
     step, ok = _solve_small(W, -b)
+    if ok:  # the unconstrained minimiser, if it lies in the cone, is the answer
+        nt = 0.0
+        for k in range(1, m):
+            nt += (x0[k] + step[k]) * (x0[k] + step[k])
+        if np.sqrt(nt) <= mu * (x0[0] + step[0]) and np.all(np.isfinite(step)):
+            return x0 + step
     if not ok:  # singular W: proximal regularisation (module docstring)
         tr = 0.0
         for i in range(m):
