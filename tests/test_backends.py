@@ -227,3 +227,30 @@ def test_min_compliance_agrees_across_backends(friction):
     # it is not the minimum-norm selection when the stiffnesses differ
     mn = solve_static(net, "min_norm", "clarabel", friction=friction)
     assert np.abs(mn.r - ref.r).max() > 1e-3 * np.abs(ref.r).max()
+
+
+def test_min_compliance_tangential_stiffness():
+    """Softer tangential springs (weight 1/k_t on r_t^2) never increase the
+    selection's tangential term sum r_t^2 / k_n; k_t = k_n is the default; the
+    backends agree."""
+    net = library.random_network(n=16, seed=0, mu=0.5, load="consistent", friction_load=True)
+    k = np.linspace(1.0, 3.0, net.n_contacts)
+    same = solve_static(net, "min_compliance", "clarabel", friction=True, options={"stiffness": k})
+    explicit = solve_static(net, "min_compliance", "clarabel", friction=True,
+                            options={"stiffness": k, "tangential_stiffness": k})
+    np.testing.assert_allclose(explicit.r, same.r, atol=1e-7 * np.abs(same.r).max())
+    weighted, selected = [], []  # sum r_t^2 / k: the term whose weight 1/ratio grows; it cannot grow with it
+    for ratio in (1.0, 2.0 / 7.0, 0.01):
+        runs = {m: solve_static(net, "min_compliance", m, friction=True,
+                                options={"stiffness": k, "tangential_stiffness": ratio * k})
+                for m in ("clarabel", "osqp", "cvxpy")}
+        for m, res in runs.items():
+            assert res.status is Status.SOLVED, m
+            np.testing.assert_allclose(res.r, runs["clarabel"].r, atol=1e-4 * np.abs(res.r).max())
+        weighted.append(float(np.sum(runs["clarabel"].r[:, 1:] ** 2 / k[:, None])))
+        selected.append(runs["clarabel"].r)
+    assert weighted[0] >= weighted[1] * (1 - 1e-6) >= weighted[2] * (1 - 1e-6) ** 2
+    # and the selection does move (h = 3 here: by 2.5 % of the largest force)
+    assert np.abs(selected[0] - selected[2]).max() > 1e-2 * np.abs(selected[0]).max()
+    with pytest.raises(Exception, match="tangential_stiffness: given without stiffness"):
+        solve_static(net, "min_compliance", "clarabel", friction=True, options={"tangential_stiffness": k})

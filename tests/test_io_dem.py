@@ -460,8 +460,9 @@ def test_min_compliance_against_file_forces(case: str, record_property: pytest.R
     from contactopt.static import solve_static
 
     net = read(DATA / case)
-    kn = net.meta["params"]["kn"]
-    res = solve_static(net, formulation="min_compliance", friction=True, options={"stiffness": kn})
+    kn, kt = net.meta["params"]["kn"], net.meta["params"]["kt"]  # the DEM springs
+    res = solve_static(net, formulation="min_compliance", friction=True,
+                       options={"stiffness": kn, "tangential_stiffness": kt})
     assert res.status == "solved"
     assert res.equilibrium_residual() < 1e-6
     H, F = equilibrium_matrix(net, True), load_vector(net, True)

@@ -113,8 +113,9 @@ def test_fresh_packing_with_walls_is_a_static_problem(net) -> None:  # type: ign
     assert fr.status == "solved" and fr.equilibrium_residual() < 1e-6 and fr.cone_violation() < 1e-6
     near = nearest_admissible(net, friction=True)
     assert near["status"] == "solved" and near["equilibrium_residual"] < 1e-6
-    kn = net.meta["params"]["kn"]
-    mc = solve_static(net, formulation="min_compliance", friction=True, options={"stiffness": kn})
+    kn, kt = net.meta["params"]["kn"], net.meta["params"]["kt"]  # the DEM springs
+    mc = solve_static(net, formulation="min_compliance", friction=True,
+                      options={"stiffness": kn, "tangential_stiffness": kt})
     assert mc.status == "solved" and mc.equilibrium_residual() < 1e-6
     rel = float(np.linalg.norm(mc.r[:, 0] - net.forces[:, 0]) / np.linalg.norm(net.forces[:, 0]))
     print(f"liggghts walls: nearest admissible at relative distance {near['distance']:.3g}; "

@@ -39,6 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tol", type=float, default=1e-6, help="target per-body residual / <N> (default 1e-6)")
     p.add_argument("--max-iter", type=int, default=None)
     p.add_argument("--stiffness", type=float, default=None, help="k_n (N/m) for min_compliance")
+    p.add_argument("--tangential-stiffness", type=float, default=None,
+                   help="k_t (N/m) for min_compliance with --friction (default k_n)")
     p.add_argument("--bounds", action="store_true", help="also compute per-contact normal-force bounds")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
     p.add_argument("--out", default=None, help="write the network with the computed forces here")
@@ -59,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
     options: dict[str, Any] = {}
     if args.stiffness is not None:
         options["stiffness"] = args.stiffness
+    if args.tangential_stiffness is not None:
+        options["tangential_stiffness"] = args.tangential_stiffness
     res = solve_static(net, formulation=args.formulation, method=args.method, friction=args.friction,
                        tol=args.tol, max_iter=args.max_iter, options=options or None)
     st = structure(net, friction=args.friction)

@@ -140,7 +140,7 @@ def build(problem: StaticProblem, formulation: str, options: dict[str, Any]) -> 
         objective = cp.Minimize(0.5 * cp.sum_squares(r))
     elif formulation == "min_compliance":
         assert problem.compliance is not None
-        objective = cp.Minimize(0.5 * cp.sum(cp.multiply(np.repeat(problem.compliance, m), cp.square(r))))
+        objective = cp.Minimize(0.5 * cp.sum(cp.multiply(problem.compliance, cp.square(r))))
     elif formulation == "nearest":
         objective = cp.Minimize(0.5 * cp.sum_squares(r - np.asarray(options["reference"], dtype=float)))
     else:  # pragma: no cover - solve_static validates formulations

@@ -137,7 +137,7 @@ def _assemble(
             used = "min_norm"
         elif formulation == "min_compliance":
             assert problem.compliance is not None
-            P = sp.diags(np.repeat(problem.compliance, problem.m), format="csc")
+            P = sp.diags(problem.compliance, format="csc")
         elif formulation == "nearest":
             P = sp.identity(n, format="csc")
             q = -np.asarray(options["reference"], dtype=float)

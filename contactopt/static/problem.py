@@ -39,6 +39,14 @@ from ..network import ContactNetwork
 __all__ = ["StaticProblem"]
 
 
+def _stiffness(value: ArrayLike, n_c: int, name: str, symbol: str) -> NDArray[np.float64]:
+    k = np.broadcast_to(np.asarray(value, dtype=float), (n_c,))
+    if np.any(~np.isfinite(k)) or np.any(k <= 0):
+        bad = int(np.flatnonzero(~np.isfinite(k) | (k <= 0))[0])
+        raise NetworkError(f"{name}: contact {bad} has {symbol} = {k[bad]}; expected a positive finite value")
+    return k
+
+
 @dataclass(eq=False)
 class StaticProblem:
     """Algebra of one static problem, in scaled units (module docstring).
@@ -60,9 +68,10 @@ class StaticProblem:
     group : (n_dof,) ndarray of int
         Residual group of each row: 2 * body (+1 for rotation rows); the cell
         strain rows form group ``-1``.
-    compliance : (n_c,) ndarray or None
-        Per-contact normal compliance 1/k_n (minimum-compliance selection), in
-        scaled units.
+    compliance : (n_c * m,) ndarray or None
+        Compliance of each unknown, 1/k_n for normal and 1/k_t for tangential
+        components (minimum-compliance selection), in scaled units, normalised
+        to a mean normal compliance of 1 (only the ratios select).
     network : ContactNetwork or None
         The network the problem was built from.
     """
@@ -85,6 +94,7 @@ class StaticProblem:
         friction: bool = False,
         stiffness: ArrayLike | None = None,
         f_ref: float | None = None,
+        tangential_stiffness: ArrayLike | None = None,
     ) -> StaticProblem:
         """Build the scaled static problem of a network.
 
@@ -95,10 +105,12 @@ class StaticProblem:
             Frictionless (m = 1) or Coulomb (m = d) problem.
         stiffness : float or (n_c,) array_like, optional
             Normal contact stiffness k_n (N/m), for the minimum-compliance
-            selection (compliance 1/k_n); tangential compliance, when
-            frictional, uses the same k_n.
+            selection (compliance 1/k_n).
         f_ref : float, optional
             Force unit; default as in the module docstring.
+        tangential_stiffness : float or (n_c,) array_like, optional
+            Tangential stiffness k_t (N/m) of the frictional components
+            (compliance 1/k_t); default k_n. Needs ``stiffness``.
         """
         dofs = dof_map(network, friction)
         H = equilibrium_matrix(network, friction)
@@ -113,16 +125,19 @@ class StaticProblem:
             if not f_ref > 0:
                 f_ref = 1.0
         group = np.where(dofs.body < 0, -1, 2 * dofs.body + (dofs.kind == 1)).astype(np.int64)
+        m = network.dim if friction else 1
         comp = None
+        if stiffness is None and tangential_stiffness is not None:
+            raise NetworkError("tangential_stiffness: given without stiffness (k_n)")
         if stiffness is not None:
-            k = np.broadcast_to(np.asarray(stiffness, dtype=float), (network.n_contacts,))
-            if np.any(~np.isfinite(k)) or np.any(k <= 0):
-                bad = int(np.flatnonzero(~np.isfinite(k) | (k <= 0))[0])
-                raise NetworkError(f"stiffness: contact {bad} has k_n = {k[bad]}; expected a positive finite value")
-            comp = f_ref / k  # compliance in (length / f_ref)
-            comp = comp / float(np.mean(comp))  # only the ratios matter for the selection
+            k = _stiffness(stiffness, network.n_contacts, "stiffness", "k_n")
+            kt = k if tangential_stiffness is None else _stiffness(tangential_stiffness, network.n_contacts,
+                                                                   "tangential_stiffness", "k_t")
+            per = np.column_stack([k] + [kt] * (m - 1))
+            comp = (f_ref / per).ravel()  # compliance in (length / f_ref)
+            comp = comp / float(np.mean(f_ref / k))  # only the ratios matter for the selection
         return cls(
-            H=Hs.tocsr(), F=Fs / f_ref, m=network.dim if friction else 1, mu=network.mu.copy(),
+            H=Hs.tocsr(), F=Fs / f_ref, m=m, mu=network.mu.copy(),
             f_ref=f_ref, dofs=dofs, group=group, compliance=comp, network=network,
         )
 

@@ -78,6 +78,7 @@ compiled solver) :func:`solve_static` calls it once, with the final iterate."""
 
 COMMON_OPTIONS = {
     "stiffness": "normal contact stiffness k_n (scalar or per contact) for min_compliance",
+    "tangential_stiffness": "tangential stiffness k_t (scalar or per contact) for min_compliance (default k_n)",
     "reference": "reference forces (n_c, m) in newtons for 'nearest' (default: the network's forces)",
     "f_ref": "force unit of the scaled problem (default: load per loaded contact)",
 }
@@ -162,7 +163,8 @@ def solve_static(
         problem = network
     else:
         problem = StaticProblem.from_network(
-            network, friction, stiffness=opts.get("stiffness"), f_ref=opts.get("f_ref"))
+            network, friction, stiffness=opts.get("stiffness"), f_ref=opts.get("f_ref"),
+            tangential_stiffness=opts.get("tangential_stiffness"))
     if formulation == "min_compliance" and problem.compliance is None:
         raise OptionError("solve_static: formulation 'min_compliance' needs options={'stiffness': k_n}")
     method = default_method(formulation, problem) if method is None else method
