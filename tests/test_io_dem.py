@@ -410,8 +410,10 @@ def test_convert_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert main(["convert", str(DATA / "yade_3d_N500"), str(out), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["format_in"] == "yade" and doc["network"]["n_contacts"] == 948
-    assert doc["static_imbalance"]["max"] > 0.3
+    assert doc["static_imbalance"]["max"] > 0.3 and doc["format_out"] == "npz"
     assert cio.read(out).n_contacts == 948
+    assert main(["convert", str(out), str(tmp_path / "y.graph.json"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["format_out"] == "node-link"  # the longest suffix, not ".json"
     assert main(["convert", str(DATA / "lmgc90_2d_N1000"), str(tmp_path / "l.npz"), "--option",
                  'loaded=["left"]']) == 0
     assert cio.read(tmp_path / "l.npz").boundaries[2].dofs == ("loaded", "fixed")

@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from ._input import add_input_arguments, read_input
 
@@ -53,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({
             "input": inputs, "output": files, "format_in": args.format_in or net.meta.get("format"),
-            "format_out": args.format_out or Path(output).suffix.lstrip(".") or None,
+            "format_out": args.format_out or cio.write_format(output),
             "network": {"n_particles": net.n_particles, "n_boundaries": net.n_boundaries,
                         "n_contacts": net.n_contacts, "dim": net.dim,
                         "periodic": None if net.cell is None else net.cell.periodic.tolist()},

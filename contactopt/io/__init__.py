@@ -53,7 +53,7 @@ from . import csv_, graph, lammps, lammps_data, liggghts, lmgc90, native, vtk, y
 from ._files import PathLike
 from .quality import Imbalance, nearest_admissible, static_imbalance
 
-__all__ = ["read", "write", "FORMATS", "Format", "sniff", "static_imbalance", "Imbalance", "nearest_admissible"]
+__all__ = ["read", "write", "write_format", "FORMATS", "Format", "sniff", "static_imbalance", "Imbalance", "nearest_admissible"]
 
 
 @dataclass(frozen=True)
@@ -252,6 +252,20 @@ def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None
     return fmt.reader(paths, **options)
 
 
+def write_format(path: PathLike) -> str:
+    """The format :func:`write` infers from a destination's suffix (the longest
+    matching suffix wins, so ``x.graph.json`` is node-link JSON and ``x.json``
+    contactopt JSON); FormatError when none matches."""
+    name = Path(path).name.lower()
+    matches = [(len(s), f.name) for f in FORMATS.values() if f.writer is not None for s in f.suffixes
+               if name.endswith(s)]
+    if not matches:
+        suffixes = sorted({s for f in FORMATS.values() if f.writer is not None for s in f.suffixes})
+        raise FormatError(f"write: cannot infer the format of {str(path)!r} from its suffix; "
+                          f"known suffixes {suffixes}, or pass format= one of {sorted(FORMATS)}")
+    return max(matches)[1]
+
+
 def write(network: ContactNetwork, path: PathLike, format: str | None = None, **options: Any) -> Any:
     """Write ``network`` to ``path``, atomically.
 
@@ -290,16 +304,8 @@ def write(network: ContactNetwork, path: PathLike, format: str | None = None, **
     >>> [p.name for p in write(square_packing(2), folder / "tables", format="csv")]
     ['particles.csv', 'contacts.csv', 'system.json']
     """
-    if format is None:
-        name = Path(path).name.lower()
-        matches = [(len(s), f.name) for f in FORMATS.values() if f.writer is not None for s in f.suffixes
-                   if name.endswith(s)]
-        if not matches:
-            suffixes = sorted({s for f in FORMATS.values() if f.writer is not None for s in f.suffixes})
-            raise FormatError(f"write: cannot infer the format of {str(path)!r} from its suffix; "
-                              f"known suffixes {suffixes}, or pass format= one of {sorted(FORMATS)}")
-        format = max(matches)[1]
-    fmt = _lookup(format)
+    fmt = _lookup(write_format(path) if format is None else format)
+    format = fmt.name
     if fmt.writer is None:
         raise OptionError(f"format {format!r} can be read but not written; writable: "
                           f"{sorted(k for k, f in FORMATS.items() if f.writer is not None)}")
