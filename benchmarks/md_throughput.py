@@ -110,9 +110,10 @@ def lammps(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int, dt: fl
         zlo, zhi = (-R * 2, R * 2) if dim == 2 else (0.0, box[2])
         lines = ["contactopt md_throughput packing", "", f"{n} atoms", "1 atom types", "",
                  f"0 {float(box[0])!r} xlo xhi", f"0 {float(box[1])!r} ylo yhi", f"{float(zlo)!r} {float(zhi)!r} zlo zhi", "", "Atoms # sphere", ""]
-        # LAMMPS takes density; in 2D it is mass / area when the disk is given with its diameter
+        # LAMMPS takes a density and makes the mass of a sphere, 4/3 pi R^3 rho, in 2D too (checked on the
+        # Debian build, 29 Sep 2021); contactopt.io.lammps_data writes it the same way
         for k in range(n):
-            rho = mass[k] / vol[k]
+            rho = mass[k] / (4.0 / 3.0 * math.pi * radii[k] ** 3)
             zc = 0.0 if dim == 2 else x[k, 2]
             lines.append(f"{k + 1} 1 {2 * radii[k]:.17g} {rho:.17g} {x[k, 0]:.17g} {x[k, 1]:.17g} {zc:.17g}")
         data.write_text("\n".join(lines) + "\n")
