@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -91,3 +94,29 @@ def test_demo_small_writes_figures_and_a_consistent_report(tmp_path: Path) -> No
     assert res.max() / rn[rn > 0].mean() <= 1e-3
     assert all(v == 1.0 for v in on_disk["bounds"]["fraction_inside"].values())
     assert "transfer" in (tmp_path / "report.md").read_text()
+
+
+def test_solve_progress_and_clean_interrupt(tmp_path: Path) -> None:
+    """--progress prints the residual while the relaxation runs; Ctrl-C stops it after
+    the sweep, reports the stopped iterate (exit 130) and writes it with --out."""
+    src = tmp_path / "fig8.npz"
+    co.write(fig8_network(40, 30, seed=0), src)
+    out = tmp_path / "stopped.npz"
+    proc = subprocess.Popen([sys.executable, "-m", "contactopt.cli", "solve", str(src), "--progress", "--tol",
+                             "1e-15", "--max-iter", "100000000", "--out", str(out), "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "MPLBACKEND": "Agg"})
+    assert proc.stderr is not None
+    line = proc.stderr.readline()  # the first progress line: the solve is under way
+    assert "residual" in line, line
+    proc.send_signal(signal.SIGINT)
+    t0 = time.monotonic()
+    stdout, stderr = proc.communicate(timeout=120)
+    assert time.monotonic() - t0 < 60
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr
+    doc = json.loads(stdout)
+    assert doc["result"]["status"] == "stopped" and doc["result"]["iterations"] > 0
+    back = co.read(out)
+    res = co.body_residuals(back, back.forces[:, :1])
+    assert np.isfinite(res).all() and back.forces[:, 0].max() > 0  # the iterate, not zeros

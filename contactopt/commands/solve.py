@@ -15,6 +15,12 @@ max(|f|, |tau|/R) / <N>), ``equilibrium_residual_abs`` (N), ``residual_norm``
 ``k``, ``rank_method``, ``rank_tol``, ``n_rattlers``, coordination numbers),
 ``bounds`` with ``--bounds`` (``n_unbounded``, ``mean_width`` over bounded
 contacts in N, ``max_width``), ``out`` (the written path or null).
+
+``--progress`` prints the iteration and residual to stderr every 2 s while an
+iterating method (transfer) runs; Ctrl-C then stops it after the current sweep
+(status ``stopped``: the iterate is reported, and written with ``--out``); a
+second Ctrl-C aborts. Exit status: 0 solved or infeasible (with its
+certificate), 130 stopped, 1 otherwise, 2 on a bad input file or option.
 """
 
 from __future__ import annotations
@@ -44,6 +50,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bounds", action="store_true", help="also compute per-contact normal-force bounds")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
     p.add_argument("--out", default=None, help="write the network with the computed forces here")
+    p.add_argument("--progress", action="store_true",
+                   help="a line on stderr every 2 s while an iterating method runs; Ctrl-C then stops it after the "
+                        "current sweep and reports the iterate (twice: abort)")
+
+
+class _Progress:
+    """``solve_static`` callback of ``--progress``: a line on stderr every
+    ``every`` seconds, and a stop (``StopIteration``) after the first Ctrl-C."""
+
+    def __init__(self, every: float = 2.0) -> None:
+        import time
+
+        self._clock = time.perf_counter
+        self.every = every
+        self.last = self._clock()
+        self.interrupted = False
+
+    def interrupt(self, signum: int, frame: Any) -> None:
+        import signal
+
+        self.interrupted = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # a second Ctrl-C aborts
+        print("contactopt solve: interrupted; stopping after this sweep (Ctrl-C again to abort)", file=sys.stderr)
+
+    def __call__(self, info: dict[str, Any]) -> None:
+        if self.interrupted:
+            raise StopIteration
+        now = self._clock()
+        if now - self.last >= self.every:
+            self.last = now
+            print(f"  iteration {info['iteration']}: residual {info['residual']:.3e} <N>", file=sys.stderr, flush=True)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,8 +100,18 @@ def run(args: argparse.Namespace) -> int:
         options["stiffness"] = args.stiffness
     if args.tangential_stiffness is not None:
         options["tangential_stiffness"] = args.tangential_stiffness
-    res = solve_static(net, formulation=args.formulation, method=args.method, friction=args.friction,
-                       tol=args.tol, max_iter=args.max_iter, options=options or None)
+    progress = _Progress() if args.progress else None
+    previous = None
+    if progress is not None:
+        import signal
+
+        previous = signal.signal(signal.SIGINT, progress.interrupt)
+    try:
+        res = solve_static(net, formulation=args.formulation, method=args.method, friction=args.friction,
+                           tol=args.tol, max_iter=args.max_iter, callback=progress, options=options or None)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
     st = structure(net, friction=args.friction)
     out: dict[str, Any] = {
         "file": name,
@@ -102,4 +149,4 @@ def run(args: argparse.Namespace) -> int:
             print(f"  force bounds: {b['n_unbounded']} contacts unbounded above; mean width {b['mean_width']}")
         if args.out:
             print(f"  forces written to {args.out}")
-    return 0 if res.status.value in ("solved", "infeasible") else 1
+    return 0 if res.status.value in ("solved", "infeasible") else (130 if res.status.value == "stopped" else 1)
