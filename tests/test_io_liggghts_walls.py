@@ -134,6 +134,9 @@ def test_loaded_by_index_or_name_and_explicit_walls(net) -> None:  # type: ignor
     assert np.array_equal(given.forces, net.forces)
     with pytest.raises(FormatError, match=r"walls\.dump: line \d+: the contact point of mesh 0 \(bottom\) is not on"):
         read(CASE, walls={"bottom": Wall(p + [0, 0, 1e-3], n)})
+    with pytest.raises(FormatError, match=r"line \d+: the contact of mesh 0 \(bottom\) pushes along .* the wall given "
+                                          r"for it has the normal \[-?0\.0, -?0\.0, -1\.0\]"):
+        read(CASE, walls={0: Wall(p, -n)})
     with pytest.raises(FormatError, match=r"loaded: mesh\(es\) \[7\] have no contact"):
         read(CASE, loaded=[7])
     with pytest.raises(FormatError, match=r"loaded: unknown mesh 'lid'"):

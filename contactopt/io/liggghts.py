@@ -272,6 +272,12 @@ def _wall_rows(
                 k = rows[int(np.argmax(off))] if w.dim == d else rows[0]
                 raise FormatError(f"{snap.path}: line {int(lines[k])}: the contact point of mesh {m} ({name}) is not on "
                                   f"the wall given for it (distance {float(off.max()) if w.dim == d else 'n/a'} m)")
+            align = n[rows] @ w.normal
+            if np.any(align < 1.0 - _ANGLE_TOL):
+                k = rows[int(np.argmin(align))]
+                raise FormatError(f"{snap.path}: line {int(lines[k])}: the contact of mesh {m} ({name}) pushes along "
+                                  f"{n[k].tolist()}, but the wall given for it has the normal {w.normal.tolist()}; a "
+                                  "wall's normal points from the wall into its particles")
             body[rows] = n_p + len(bodies)
             bodies.append(w)
             info.append({"mesh": int(m), "name": w.name, "source": "argument", "n_contacts": int(rows.size)})
