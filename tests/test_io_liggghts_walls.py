@@ -141,6 +141,8 @@ def test_loaded_by_index_or_name_and_explicit_walls(net) -> None:  # type: ignor
         read(CASE, loaded=[7])
     with pytest.raises(FormatError, match=r"loaded: unknown mesh 'lid'"):
         read(CASE, loaded=["lid"])
+    with pytest.raises(FormatError, match=r"gravity: expected 3 finite components .* got \[0, -9\.81\]"):
+        read(CASE, gravity=[0, -9.81])
 
 
 def test_bent_mesh_becomes_one_wall_per_plane_unless_loaded(tmp_path: Path) -> None:

@@ -411,7 +411,17 @@ def read_liggghts(
     mu_val, mu_src = (mu, "argument") if mu is not None else (
         (float(params["mu"]), "params.json") if "mu" in params else (0.0, "default (no mu given)"))
     g = gravity if gravity is not None else params.get("gravity")
-    grav = None if g is None else np.asarray(g, dtype=float)[:d]
+    grav = None
+    if g is not None:
+        try:
+            grav = np.asarray(g, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            grav = np.empty(0)
+        if grav.shape[0] not in (d, 3) or not np.all(np.isfinite(grav)) or (grav.shape[0] == 3 and d == 2
+                                                                             and grav[2] != 0):
+            raise FormatError(f"gravity: expected {d} finite components (or 3 with g_z = 0 in 2D), got {g!r}"
+                              + ("" if gravity is not None else " from params.json"))
+        grav = grav[:d]
     lo, hi, boundary = parts["box"]
     meta: dict[str, Any] = {
         "format": "liggghts", "timestep": atoms.timestep, "files": [str(atoms.path), str(local.path)],
