@@ -201,12 +201,38 @@ def _horner(p: np.ndarray, n: int, x: float) -> float:
         v = v * x + p[i]
     return v
 
+def _bracketed_root(q: np.ndarray, dq: np.ndarray, d: int, lo: float, hi: float, flo: float) -> float:
+    """The root of the degree-``d`` polynomial ``q`` (derivative ``dq``) in
+    ``[lo, hi]``, where it changes sign (``flo = q(lo)``): Newton steps kept
+    inside the shrinking bracket, bisection when a step would leave it, until
+    the bracket or the step reaches round-off."""
+    x = 0.5 * (lo + hi)
+    for _ in range(200):
+        f = _horner(q, d, x)
+        if f == 0.0:
+            return x
+        if (f < 0.0) == (flo < 0.0):
+            lo = x
+            flo = f
+        else:
+            hi = x
+        fp = _horner(dq, d - 1, x)
+        xn = x - f / fp if fp != 0.0 else 0.5 * (lo + hi)
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        if xn == x or hi - lo <= 4e-16 * max(abs(lo), abs(hi)):
+            return xn
+        x = xn
+    return x
+
+
 def _real_roots(p: np.ndarray) -> tuple[np.ndarray, int]:
     """Real roots (and critical points, which catch double roots) of a
     polynomial of degree n <= 4, coefficients highest first, p[0] != 0.
 
     Each derivative's real roots split the line into intervals where the
-    next polynomial up is monotone; a sign change is bisected.
+    next polynomial up is monotone; a sign change is solved by safeguarded
+    Newton (:func:`_bracketed_root`).
     """
     n = p.shape[0] - 1
     polys = np.zeros((n + 1, n + 1))
@@ -244,17 +270,7 @@ def _real_roots(p: np.ndarray) -> tuple[np.ndarray, int]:
                 cur[n_cur] = lo
                 n_cur += 1
             elif flo * fhi < 0.0:
-                for _ in range(200):
-                    mid = 0.5 * (lo + hi)
-                    if mid <= lo or mid >= hi:
-                        break
-                    fm = _horner(q, d, mid)
-                    if (fm < 0.0) == (flo < 0.0):
-                        lo = mid
-                        flo = fm
-                    else:
-                        hi = mid
-                cur[n_cur] = 0.5 * (lo + hi)
+                cur[n_cur] = _bracketed_root(q, polys[d - 1], d, lo, hi, flo)
                 n_cur += 1
         if d == n:
             for i in range(n_cur):
@@ -333,12 +349,6 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
         ct += c[k] * c[k]
     if mu * c[0] >= np.sqrt(ct):  # c in the dual cone: the apex is optimal
         return np.zeros(m)
-    best = _project(x0, mu)
-    fbest = _delta(W, b, x0, best)
-    fbest = _take(W, b, x0, mu, np.zeros(m), best, fbest)
-    # candidates are generated with Wq, cq and judged with the true W, b
-    Wq = W
-    cq = c
     step, ok = _solve_small(W, -b)
     if ok:  # the unconstrained minimiser, if it lies in the cone, is the answer
         nt = 0.0
@@ -346,6 +356,12 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
             nt += (x0[k] + step[k]) * (x0[k] + step[k])
         if np.sqrt(nt) <= mu * (x0[0] + step[0]) and np.all(np.isfinite(step)):
             return x0 + step
+    best = _project(x0, mu)
+    fbest = _delta(W, b, x0, best)
+    fbest = _take(W, b, x0, mu, np.zeros(m), best, fbest)
+    # candidates are generated with Wq, cq and judged with the true W, b
+    Wq = W
+    cq = c
     if not ok:  # singular W: proximal regularisation (module docstring)
         tr = 0.0
         for i in range(m):
@@ -476,7 +492,7 @@ def _greedy_coloring(indptr: np.ndarray, indices: np.ndarray, n_nodes: int) -> n
     return color
 
 
-_KERNEL_NAMES = ("_horner", "_real_roots", "_delta", "_project", "_ray", "_take", "_solve_small", "_adj_c",
+_KERNEL_NAMES = ("_horner", "_bracketed_root", "_real_roots", "_delta", "_project", "_ray", "_take", "_solve_small", "_adj_c",
                  "_local_cone_qp", "_sweep_normal", "_sweep_block", "_greedy_coloring")
 
 
