@@ -74,6 +74,9 @@ def test_compare_rows_are_admissible(tmp_path: Path, capsys: pytest.CaptureFixtu
     # hyperstatic (h = 6): at least two methods pick different forces
     spreads = [r["spread"] for r in solved if r["spread"] is not None]
     assert max(spreads) > 1e-3
+    assert main(["compare", str(src), "--json", "--max-iter", "2"]) == 0
+    capped = {r["method"]: r for r in json.loads(capsys.readouterr().out)["rows"] if r["formulation"] == "nnls"}
+    assert capped["transfer"]["iterations"] <= 2 and capped["transfer"]["status"] == "max_iter"
 
 
 def test_demo_small_writes_figures_and_a_consistent_report(tmp_path: Path) -> None:

@@ -11,7 +11,8 @@ JSON keys (``--json``): ``network`` (``n_particles``, ``n_contacts``,
 ``dim``), ``rows``: a list of objects with ``method``, ``formulation``,
 ``status``, ``equilibrium_residual``, ``cone_violation``, ``solve_time``,
 ``iterations``, ``spread`` (null for the reference row or a failed solve),
-``error`` (null, or why the method could not run).
+``error`` (null, or why the method could not run). ``--max-iter`` caps every
+method's iterations (default: each method's own cap).
 """
 
 from __future__ import annotations
@@ -49,11 +50,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--friction", action="store_true")
     p.add_argument("--tol", type=float, default=1e-6)
+    p.add_argument("--max-iter", type=int, default=None,
+                   help="iteration cap of every method (default each method's own; the plain relaxation's is 1e5 "
+                        "sweeps, minutes on a 3D frictional packing)")
     p.add_argument("--json", action="store_true")
 
 
-def compare(network: Any, friction: bool = False, tol: float = 1e-6) -> list[dict[str, Any]]:
-    """Run every pair of :data:`PAIRS` on ``network``; one dict per pair."""
+def compare(network: Any, friction: bool = False, tol: float = 1e-6,
+            max_iter: int | None = None) -> list[dict[str, Any]]:
+    """Run every pair of :data:`PAIRS` on ``network`` (each capped at
+    ``max_iter`` iterations when given); one dict per pair."""
     from ..static import StaticProblem, solve_static
 
     problem = StaticProblem.from_network(network, friction)
@@ -64,7 +70,7 @@ def compare(network: Any, friction: bool = False, tol: float = 1e-6) -> list[dic
                                "equilibrium_residual": None, "cone_violation": None, "solve_time": None,
                                "iterations": None, "spread": None}
         try:
-            res = solve_static(problem, formulation=form, method=method, tol=tol)
+            res = solve_static(problem, formulation=form, method=method, tol=tol, max_iter=max_iter)
         except (OptionError, ImportError) as exc:
             row["error"] = str(exc)
             rows.append(row)
@@ -93,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
         from ..library import fig8_network
 
         net = fig8_network(nx=args.nx, ny=args.ny, seed=args.seed)
-    rows = compare(net, args.friction, args.tol)
+    rows = compare(net, args.friction, args.tol, args.max_iter)
     if args.json:
         json.dump({"network": {"n_particles": net.n_particles, "n_contacts": net.n_contacts, "dim": net.dim},
                    "rows": rows}, sys.stdout, indent=2)
