@@ -179,6 +179,11 @@ def test_bad_wall_dumps(tmp_path: Path) -> None:
     (d / "walls.dump").write_text(text.replace("ITEM: TIMESTEP\n", "ITEM: TIMESTEP\n1", 1))
     with pytest.raises(FormatError, match=r"walls\.dump.*timestep"):
         read(d)
+    box = [ln for ln in text.splitlines() if ln.startswith("-0.001 0.041")][0]
+    (d / "walls.dump").write_text(text.replace(box, "-0.002 0.041", 1))
+    with pytest.raises(FormatError, match=r"mismatched snapshots: .*particles\.dump and .*walls\.dump have different "
+                                          r"boxes"):
+        read(d)
     (d / "walls.dump").write_text(text)
     with pytest.raises(FormatError, match=r"wall_computes\['wgl'\]: unknown wall/gran/local keyword 'forces'"):
         read(d, wall_computes={"wgl": "pos id forces"})

@@ -133,11 +133,16 @@ def pick_snapshots(atoms_path: Path, local_path: Path, timestep: int | None) -> 
             f"mismatched snapshots: {atoms_path} (last timestep {atoms.timestep}) and {local_path} (last timestep "
             f"{local.timestep}); pass timestep= one of {sorted(set(atoms.timesteps) & set(local.timesteps))}"
         )
+    check_same_box(atoms, local)
+    return atoms, local
+
+
+def check_same_box(atoms: DumpSnapshot, local: DumpSnapshot) -> None:
+    """Two snapshots of one timestep must have the same box (to 1e-9 of its size)."""
     if not (np.allclose(atoms.lo, local.lo, rtol=0, atol=1e-9 * np.abs(atoms.lo).max(initial=1.0))
             and np.allclose(atoms.hi, local.hi, rtol=0, atol=1e-9 * np.abs(atoms.hi).max(initial=1.0))):
-        raise FormatError(f"mismatched snapshots: {atoms_path} and {local_path} have different boxes at timestep "
+        raise FormatError(f"mismatched snapshots: {atoms.path} and {local.path} have different boxes at timestep "
                           f"{atoms.timestep} ({atoms.lo}..{atoms.hi} vs {local.lo}..{local.hi})")
-    return atoms, local
 
 
 def read_atoms(snap: DumpSnapshot, dim: int | None, density: float | None,

@@ -88,7 +88,7 @@ from ..errors import FormatError
 from ..network import ContactNetwork, PeriodicCell
 from ._dem import build_network, check_pairs, index_ids
 from ._dump import DumpSnapshot, dump_kind, expand_columns, read_dump
-from .lammps import _sidecar, pick_snapshots, read_atoms
+from .lammps import _sidecar, check_same_box, pick_snapshots, read_atoms
 
 __all__ = ["read_liggghts", "KEYWORDS", "WALL_KEYWORDS", "DEFAULT_COMPUTES", "DEFAULT_WALL_COMPUTES"]
 
@@ -437,6 +437,7 @@ def read_liggghts(
     source = f"{atoms.path} + {local.path}"
     if wall_path is not None:
         wsnap = read_dump(wall_path, atoms.timestep)
+        check_same_box(atoms, wsnap)
         wdirect = {v for vals in WALL_KEYWORDS.values() for v in vals.split()}
         wq = expand_columns(wsnap.columns, _expand(wall_cmp, WALL_KEYWORDS, "wall_computes"), wdirect, wsnap.path,
                             wsnap.first_line - 1, ignore_columns)
