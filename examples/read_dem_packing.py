@@ -4,9 +4,12 @@ The sample is a 2D periodic packing of 500 disks relaxed by LAMMPS (``pair gran/
 forces are near-static, not exact: contactopt measures the per-body imbalance, finds the nearest
 admissible force set, and solves the static problem afresh (the default load is the mean stress of the
 file's forces on the periodic cell). The minimum-compliance solution with the file's contact
-stiffness differs from the file's forces by a self-stress, which is measured here.
+stiffnesses (k_n and k_t from its params.json) differs from the file's forces by a self-stress,
+which is measured here.
 
-Run: ``python examples/read_dem_packing.py [FOLDER]`` (default: the sample in tests/data).
+Run: ``python examples/read_dem_packing.py [FOLDER]`` (default: the sample in tests/data). Any
+export folder works, e.g. ``tests/data/liggghts_walls_3d`` (LIGGGHTS spheres in a box of mesh walls
+under gravity: walls, loaded top plate and gravity come from its params.json).
 """
 
 from __future__ import annotations
@@ -33,10 +36,11 @@ def main() -> None:
           f"largest normal change {near['max_normal_change']:.2e} <N>")
     res = co.solve_static(net, formulation="nnls", method="clarabel", friction=True)
     print(res)
-    kn = net.meta.get("params", {}).get("kn")
+    params = net.meta.get("params", {})
+    kn = params.get("kn")
     if kn:
         mc = co.solve_static(net, formulation="min_compliance", method="clarabel", friction=True,
-                             options={"stiffness": kn})
+                             options={"stiffness": kn, "tangential_stiffness": params.get("kt", kn)})
         diff = np.abs(mc.normal - net.normal_forces)
         print(f"min-compliance vs file forces: max |dN| = {diff.max() / net.normal_forces.mean():.3f} <N>"
               f" (a self-stress; {mc.status.value})")
