@@ -214,3 +214,19 @@ def test_cli_reads_the_export_folder_with_options(tmp_path: Path, capsys: pytest
     assert "unknown mesh 'lid'" in capsys.readouterr().err
     assert main(["compare", str(CASE), "--from", "lammps"]) == 2  # a wall dump is no LAMMPS pair dump
     assert "contactopt compare" in capsys.readouterr().err
+
+
+def test_wall_dump_with_fewer_keywords_is_still_liggghts(tmp_path: Path) -> None:
+    """A wall compute without force_tangential (13 columns, not 16) is recognised by its
+    single compute, and its contacts carry no tangential force."""
+    d = _copy(tmp_path)
+    lines = (d / "walls.dump").read_text().splitlines()
+    head = lines[:8] + ["ITEM: ENTRIES " + " ".join(f"c_wgl[{k}]" for k in range(1, 14))]
+    rows = [" ".join(v[:12] + v[15:16]) for v in (ln.split() for ln in lines[9:])]
+    (d / "walls.dump").write_text("\n".join(head + rows) + "\n")
+    net = read(d, wall_computes={"wgl": "pos id force_normal delta"})
+    full = read(CASE)
+    wall = net.is_wall_contact
+    assert net.meta["format"] == "liggghts" and wall.sum() == full.is_wall_contact.sum()
+    assert np.all(net.forces[wall, 1:] == 0)
+    assert np.array_equal(net.forces[wall, 0], full.forces[full.is_wall_contact, 0])

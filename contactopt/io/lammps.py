@@ -88,12 +88,15 @@ def sniff(path: Path, head: str) -> str | None:
 
 
 def _looks_liggghts(head: str) -> bool:
-    """A local dump of one compute with 16 values, or named LIGGGHTS columns."""
+    """A local dump of one compute's columns, or named LIGGGHTS columns. A
+    LAMMPS contact dump needs two computes (``pair/local`` has no atom ids:
+    they come from ``property/local``); LIGGGHTS' ``pair/gran/local`` and
+    ``wall/gran/local`` hold ids and forces in one."""
     for line in head.splitlines():
         if line.startswith("ITEM: ENTRIES"):
             cols = line.split()[2:]
             stems = {c.partition("[")[0] for c in cols}
-            return (len(cols) == 16 and len(stems) == 1) or "delta" in cols
+            return (len(stems) == 1 and all(c.startswith("c_") for c in cols)) or "delta" in cols
     return False
 
 
