@@ -312,6 +312,17 @@ def _clarabel_block(W: np.ndarray, c: np.ndarray, mu: float) -> np.ndarray:
     return np.asarray(sol.x)
 
 
+def _cone_projection(x: np.ndarray, mu: float) -> np.ndarray:
+    """Euclidean projection on {x_n >= 0, |x_t| <= mu x_n} (written here, independently of the kernels)."""
+    rn, t = x[0], float(np.linalg.norm(x[1:]))
+    if t <= mu * rn:
+        return x.copy()
+    if mu * t <= -rn:
+        return np.zeros_like(x)
+    s = (rn + mu * t) / (1.0 + mu * mu)
+    return np.concatenate([[s], x[1:] * mu * s / t])
+
+
 @pytest.mark.parametrize("kernel", KERNELS)
 @pytest.mark.parametrize("m", [2, 3])
 def test_local_cone_qp_matches_clarabel(kernel: str, m: int):
@@ -321,14 +332,19 @@ def test_local_cone_qp_matches_clarabel(kernel: str, m: int):
         A = rng.normal(size=(m, rank))
         W = A @ A.T
         c = A @ rng.normal(size=rank)  # in the range of W, as b - W r_a is in a sweep
-        mu = float(rng.uniform(0.05, 1.2))
+        mu = float(rng.uniform(0.05, 3.0))  # mu > 1 too: the dual cone is then narrower than the cone
         x = K.local_cone_qp(W, c, mu, backend=kernel)
         y = _clarabel_block(W, c, mu)
         qx, qy = (0.5 * z @ W @ z + c @ z for z in (x, y))
         assert x[0] >= 0 and np.linalg.norm(x[1:]) <= mu * x[0] * (1 + 1e-12) + 1e-15
         assert qx <= qy + 1e-7 * (1 + abs(qy))
         if rank == m:
-            np.testing.assert_allclose(x, y, atol=1e-6 * (1 + np.abs(y).max()))
+            # optimality itself: x is a fixed point of the projected gradient step (exact to round-off;
+            # Clarabel's interior point, the reference, is only good to ~1e-6 here)
+            step = 1.0 / np.linalg.norm(W, 2)
+            fixed = _cone_projection(x - step * (W @ x + c), mu)
+            assert np.abs(fixed - x).max() <= 1e-10 * (1 + np.abs(x).max())
+            np.testing.assert_allclose(x, y, atol=1e-4 * (1 + np.abs(y).max()))
 
 
 def test_local_cone_qp_never_worse_than_start_and_frictionless():

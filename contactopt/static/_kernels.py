@@ -312,7 +312,7 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
     -----
     The minimiser is the unconstrained one ``-W^{-1} c`` if it lies in the
     cone (returned at once), the apex (returned at once when ``c`` lies in the
-    dual cone, ``mu c_n >= |c_t|``: the optimality condition at 0), or a point
+    dual cone, ``c_n >= mu |c_t|``: the optimality condition at 0), or a point
     of the cone's surface. m = 1: ``max(0,
     -c/W)``. m = 2: the cone is polyhedral, its surface two rays ``s (1,
     +-mu)``, each minimised in closed form. m = 3: a surface point other than
@@ -347,7 +347,7 @@ def _local_cone_qp(W: np.ndarray, b: np.ndarray, mu: float, x0: np.ndarray) -> n
     ct = 0.0
     for k in range(1, m):
         ct += c[k] * c[k]
-    if mu * c[0] >= np.sqrt(ct):  # c in the dual cone: the apex is optimal
+    if c[0] >= mu * np.sqrt(ct):  # c in the dual cone {y_n >= mu |y_t|}: the apex is optimal
         return np.zeros(m)
     step, ok = _solve_small(W, -b)
     if ok:  # the unconstrained minimiser, if it lies in the cone, is the answer
