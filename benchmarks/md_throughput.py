@@ -37,6 +37,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from contactopt.io._files import atomic_write  # noqa: E402
 from contactopt.md.contact_law import ContactLaw, linear_damping_ratio  # noqa: E402
 from contactopt.md.simulation import new_state, run  # noqa: E402
 
@@ -183,9 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     results["scaling_3d"] = sweep
     out = Path(__file__).parent / "results" / "md_throughput.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(results, indent=2) + "\n")
-    os.replace(tmp, out)
+    atomic_write(out, lambda fh: fh.write(json.dumps(results, indent=2) + "\n"))
     print(f"wrote {out}")
     return 0
 

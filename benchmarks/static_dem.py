@@ -26,9 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -101,12 +99,11 @@ def table(rows: list[dict[str, Any]]) -> str:
 
 
 def write_atomic(path: Path, data: Any) -> None:
+    """The results file, written atomically by contactopt's own file helper."""
+    from contactopt.io._files import atomic_write
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=1, default=str)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
+    atomic_write(path, lambda fh: json.dump(data, fh, indent=1, default=str))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -42,7 +42,6 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -225,11 +224,11 @@ def growth(sweep: dict[int, list[dict[str, Any]]]) -> str:
 
 
 def write_atomic(path: Path, data: Any) -> None:
+    """The results file, written atomically by contactopt's own file helper."""
+    from contactopt.io._files import atomic_write
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as fh:
-        json.dump(data, fh, indent=1, default=str)
-    os.replace(tmp, path)
+    atomic_write(path, lambda fh: json.dump(data, fh, indent=1, default=str))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -98,6 +98,17 @@ class DataArray:
     def n_components(self) -> int:
         return int(self.values.shape[1])
 
+    def ints(self, path: PathLike) -> NDArray[np.int64]:
+        """The first component as integers (ids, flags); a non-integer value is
+        an error naming ``path`` and its line."""
+        vals = self.values[:, 0]
+        out = vals.astype(np.int64)
+        bad = np.flatnonzero(out != vals)
+        if bad.size:
+            raise FormatError(f"{path}: line {int(self.lines[bad[0]])}, array {self.name!r}: {float(vals[bad[0]])!r} "
+                              "is not an integer")
+        return out
+
 
 @dataclass(frozen=True)
 class Cells:

@@ -189,16 +189,6 @@ def _array(vtk: LegacyVTK, data: dict[str, DataArray], name: str, section: str) 
     return data[name]
 
 
-def _ints(vtk: LegacyVTK, arr: DataArray) -> NDArray[np.int64]:
-    vals = arr.values[:, 0]
-    out = vals.astype(np.int64)
-    bad = np.flatnonzero(out != vals)
-    if bad.size:
-        raise FormatError(f"{vtk.path}: line {int(arr.lines[bad[0]])}, array {arr.name!r}: {float(vals[bad[0]])!r} is "
-                          "not an integer")
-    return out
-
-
 def read_vtk(path: PathLike, *, cell: PeriodicCell | None = None) -> ContactNetwork:
     """Read a legacy ``.vtk`` file written by :func:`write_vtk` (module docstring).
 
@@ -229,7 +219,7 @@ def read_vtk(path: PathLike, *, cell: PeriodicCell | None = None) -> ContactNetw
                           "(a file written by contactopt's write_vtk)")
     d = int(m.group(1))
     pd, cd = vtk.point_data, vtk.cell_data
-    particle = _ints(vtk, _array(vtk, pd, "particle", "POINT_DATA"))
+    particle = _array(vtk, pd, "particle", "POINT_DATA").ints(vtk.path)
     n_p = int(particle.sum())
     if not (np.all(particle[:n_p] == 1) and np.all(particle[n_p:] == 0)):
         raise FormatError(f"{vtk.path}: array 'particle' must be 1 for the first points (the particles) and 0 for the "
@@ -242,15 +232,15 @@ def read_vtk(path: PathLike, *, cell: PeriodicCell | None = None) -> ContactNetw
     ends = np.zeros((0, 2), dtype=np.int64) if lines is None else lines.connectivity.reshape(-1, 2)
     x = vtk.points[:n_p, :d]
     radii = _array(vtk, pd, "radius", "POINT_DATA").values[:n_p, 0]
-    ids = _ints(vtk, _array(vtk, pd, "id", "POINT_DATA"))[:n_p]
+    ids = _array(vtk, pd, "id", "POINT_DATA").ints(vtk.path)[:n_p]
     vel = _array(vtk, pd, "velocity", "POINT_DATA").values[:n_p, :d]
     if n_c:
-        pairs = np.column_stack([_ints(vtk, _array(vtk, cd, "i", "CELL_DATA")),
-                                 _ints(vtk, _array(vtk, cd, "j", "CELL_DATA"))])
+        pairs = np.column_stack([_array(vtk, cd, "i", "CELL_DATA").ints(vtk.path),
+                                 _array(vtk, cd, "j", "CELL_DATA").ints(vtk.path)])
         normals = _array(vtk, cd, "normal", "CELL_DATA").values[:, :d]
         gaps = _array(vtk, cd, "gap", "CELL_DATA").values[:, 0]
         mu = _array(vtk, cd, "mu", "CELL_DATA").values[:, 0]
-        wall = _ints(vtk, _array(vtk, cd, "wall", "CELL_DATA")) == 1
+        wall = _array(vtk, cd, "wall", "CELL_DATA").ints(vtk.path) == 1
     else:
         pairs, normals, gaps = np.zeros((0, 2), dtype=np.int64), np.zeros((0, d)), np.zeros(0)
         mu, wall = np.zeros(0), np.zeros(0, dtype=bool)

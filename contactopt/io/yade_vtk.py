@@ -250,12 +250,7 @@ def _field(vtk: LegacyVTK, data: dict[str, DataArray], name: str, n_comp: int) -
 
 
 def _ids(vtk: LegacyVTK, arr: DataArray, what: str) -> NDArray[np.int64]:
-    vals = arr.values[:, 0]
-    ints = vals.astype(np.int64)
-    bad = np.flatnonzero(ints != vals)
-    if bad.size:
-        raise FormatError(f"{vtk.path}: line {int(arr.lines[bad[0]])}, array {what!r}: {float(vals[bad[0]])!r} is "
-                          "not an integer id")
+    ints = arr.ints(vtk.path)
     big = np.flatnonzero(np.abs(ints) > MAX_EXACT_ID)
     if big.size:
         raise FormatError(f"{vtk.path}: line {int(arr.lines[big[0]])}, array {what!r}: id {int(ints[big[0]])} is above "
