@@ -27,7 +27,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import time
 from typing import Any
 
 import numpy as np
@@ -60,16 +62,11 @@ class _Progress:
     ``every`` seconds, and a stop (``StopIteration``) after the first Ctrl-C."""
 
     def __init__(self, every: float = 2.0) -> None:
-        import time
-
-        self._clock = time.perf_counter
         self.every = every
-        self.last = self._clock()
+        self.last = time.perf_counter()
         self.interrupted = False
 
     def interrupt(self, signum: int, frame: Any) -> None:
-        import signal
-
         self.interrupted = True
         signal.signal(signal.SIGINT, signal.default_int_handler)  # a second Ctrl-C aborts
         print("contactopt solve: interrupted; stopping after this sweep (Ctrl-C again to abort)", file=sys.stderr)
@@ -77,7 +74,7 @@ class _Progress:
     def __call__(self, info: dict[str, Any]) -> None:
         if self.interrupted:
             raise StopIteration
-        now = self._clock()
+        now = time.perf_counter()
         if now - self.last >= self.every:
             self.last = now
             print(f"  iteration {info['iteration']}: residual {info['residual']:.3e} <N>", file=sys.stderr, flush=True)
@@ -101,11 +98,7 @@ def run(args: argparse.Namespace) -> int:
     if args.tangential_stiffness is not None:
         options["tangential_stiffness"] = args.tangential_stiffness
     progress = _Progress() if args.progress else None
-    previous = None
-    if progress is not None:
-        import signal
-
-        previous = signal.signal(signal.SIGINT, progress.interrupt)
+    previous = None if progress is None else signal.signal(signal.SIGINT, progress.interrupt)
     try:
         res = solve_static(net, formulation=args.formulation, method=args.method, friction=args.friction,
                            tol=args.tol, max_iter=args.max_iter, callback=progress, options=options or None)
