@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .bodies import Boundary, Cylinder, Wall
-from .errors import NetworkError
+from .errors import NetworkError, OptionError
 from .frames import local_basis
 
 __all__ = ["ContactNetwork", "PeriodicCell"]
@@ -604,6 +604,58 @@ class ContactNetwork:
         if self.forces is None:
             raise NetworkError("this network carries no contact forces; solve or read them first")
         return self.forces[:, 0]
+
+    @property
+    def friction_source(self) -> str | None:
+        """Where the network's friction coefficients came from, or None.
+
+        None when every ``mu`` is 0 or when the reader filled ``mu`` in by
+        default (``meta["mu_source"]`` starting with ``"default"``); otherwise
+        ``meta["mu_source"]`` (a file, a parameter file, ``"argument"``), or
+        ``"argument"`` for a network built in Python with ``mu > 0``.
+        """
+        src = str(self.meta.get("mu_source", "argument"))
+        if not np.any(self.mu > 0) or src.startswith("default"):
+            return None
+        return src
+
+    def resolve_friction(self, friction: bool | None, caller: str) -> bool:
+        """The friction switch a computation uses: ``friction``, or the network's own.
+
+        ``None`` means "as the network says": Coulomb cones when
+        :attr:`friction_source` is not None, frictionless otherwise. ``True`` on
+        a network whose ``mu`` is 0 everywhere or came from no source raises
+        :class:`~contactopt.errors.OptionError` naming the reader option that
+        gives it.
+        """
+        if friction is None:
+            return self.friction_source is not None
+        if friction and self.friction_source is None:
+            files = self.meta.get("files") or self.meta.get("file")
+            where = f" read from {', '.join(map(str, files)) if isinstance(files, list) else files}" if files else ""
+            why = ("its mu is 0 on every contact" if not np.any(self.mu > 0)
+                   else f"its mu came from no source ({self.meta.get('mu_source')})")
+            raise OptionError(
+                f"{caller}: friction=True but the network{where} has no friction coefficient: {why}. Give it to "
+                "the reader: contactopt.read(path, mu=0.4) (command line: --option mu=0.4), or mu= when building "
+                "the network"
+            )
+        return bool(friction)
+
+    @property
+    def force_unit(self) -> str:
+        """Unit of the contact forces: ``meta["force_unit"]``, default ``"N"``.
+
+        2D codes differ: LAMMPS 2D forces are in N (disks of unit thickness),
+        LMGC90 2D forces are per unit thickness (``"N/m"``).
+        """
+        return str(self.meta.get("force_unit", "N"))
+
+    @property
+    def stress_unit(self) -> str:
+        """Unit of a stress computed from these forces (force per length^(d-1))."""
+        known = {("N", 3): "Pa", ("N", 2): "N/m", ("N/m", 2): "Pa"}
+        return known.get((self.force_unit, self.dim), f"{self.force_unit}/m^{self.dim - 1}")
 
     def body_name(self, b: int) -> str:
         """Readable name of body ``b`` for messages."""

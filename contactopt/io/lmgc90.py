@@ -183,6 +183,7 @@ def read_lmgc90(
         "load_source": "argument" if loaded is not None else ("summary.json" if "load" in params else "none"),
         "mu_source": "argument" if mu is not None else ("summary.json" if "mu" in params else "default 0"),
         "conventions": "n from an to cd, t_lmgc = (n_y, -n_x): r = (fn, -ft) with i = an, j = cd",
+        "force_unit": "N/m",  # LMGC90 2D: forces per unit thickness
     }
     if status is not None:
         vals, counts = np.unique(status, return_counts=True)
