@@ -415,3 +415,48 @@ def assert_same_network(a: ContactNetwork, b: ContactNetwork) -> None:
         assert a.forces is None
     else:
         np.testing.assert_allclose(a.forces, b.forces, atol=1e-14)
+
+
+# ---------------------------------------------------------------- friction source and units
+DATA = __import__("pathlib").Path(__file__).parent / "data"
+
+
+def test_friction_follows_where_mu_came_from(tmp_path):
+    import shutil
+
+    import contactopt as co
+    from contactopt.errors import OptionError
+
+    with_params = co.read(DATA / "lammps_2d_N500")
+    assert with_params.friction_source == "params.json"
+    assert with_params.resolve_friction(None, "t") is True
+    assert with_params.resolve_friction(False, "t") is False
+    folder = tmp_path / "dump"
+    folder.mkdir()
+    for name in ("particles.dump", "contacts.dump"):
+        shutil.copy(DATA / "lammps_2d_N500" / name, folder / name)
+    bare = co.read(folder)
+    assert bare.friction_source is None
+    assert bare.resolve_friction(None, "t") is False
+    with pytest.raises(OptionError, match=r"t: friction=True .*contacts\.dump.*mu=0\.4.*--option mu="):
+        bare.resolve_friction(True, "t")
+    given = co.read(folder, mu=0.4)
+    assert given.friction_source == "argument"
+    assert given.resolve_friction(None, "t") is True
+
+
+def test_friction_of_networks_built_in_python():
+    net = ContactNetwork([[0.0, 0.0], [2.0, 0.0]], [1.0, 1.0], [[0, 1]], mu=0.3)
+    assert net.friction_source == "argument" and net.resolve_friction(None, "t")
+    assert net.replace(mu=0.0).friction_source is None
+
+
+def test_force_and_stress_units_follow_the_source():
+    import contactopt as co
+
+    lammps2d = co.read(DATA / "lammps_2d_N500")
+    assert (lammps2d.force_unit, lammps2d.stress_unit) == ("N", "N/m")
+    lmgc = co.read(DATA / "lmgc90_2d_N1000")
+    assert (lmgc.force_unit, lmgc.stress_unit) == ("N/m", "Pa")
+    yade = co.read(DATA / "yade_3d_N500")
+    assert (yade.force_unit, yade.stress_unit) == ("N", "Pa")
