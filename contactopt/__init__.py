@@ -25,9 +25,6 @@ from .distribution import (
     FitResult,
     ForceSample,
     compare_models,
-    eq5_beta,
-    eq9_closed_form,
-    eq9_general,
     fit_exponential_tail,
     fit_mueth,
     fit_power_law,
@@ -35,6 +32,9 @@ from .distribution import (
     force_sample,
     histogram,
     strong_network,
+    two_branch_pressure_share,
+    two_branch_unit_mean_beta,
+    two_branch_weak_moment,
     weak_strong,
 )
 from .errors import ContactoptError, FormatError, NetworkError, OptionError
@@ -46,7 +46,14 @@ from .static import Mechanism, StaticProblem, StaticResult, Status, solve_static
 from .static.bounds import ForceBounds, force_bounds
 from .static.ensemble import Ensemble, sample_forces
 from .static.nullspace import SelfStress, self_stress
-from .stress import StressState, eq8_check, fabric_split, shear_contribution, stress_state, stress_tensor
+from .stress import (
+    StressState,
+    fabric_split,
+    pressure_from_mean_force,
+    shear_contribution,
+    stress_state,
+    stress_tensor,
+)
 from .structure import (
     Structure,
     coordination,
@@ -77,8 +84,9 @@ __all__ = [
     "read", "write", "to_networkx", "from_networkx", "static_imbalance", "nearest_admissible",
     # statistics
     "force_sample", "ForceSample", "histogram", "FitResult", "fit_exponential_tail", "fit_power_law",
-    "fit_mueth", "fit_two_branch", "compare_models", "weak_strong", "strong_network", "eq5_beta",
-    "eq9_closed_form", "eq9_general", "stress_tensor", "stress_state", "StressState", "eq8_check",
+    "fit_mueth", "fit_two_branch", "compare_models", "weak_strong", "strong_network",
+    "two_branch_unit_mean_beta", "two_branch_weak_moment", "two_branch_pressure_share", "stress_tensor",
+    "stress_state", "StressState", "pressure_from_mean_force",
     "shear_contribution", "fabric_split",
     # errors
     "ContactoptError", "NetworkError", "FormatError", "OptionError",

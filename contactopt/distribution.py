@@ -47,8 +47,10 @@ The weak share of the pressure for Eq. 3 is
     \\frac{p_w}{p} = \\frac{\\int_0^1 x P\\,dx}{\\int_0^\\infty x P\\,dx}
     = \\frac{1}{1 + (2-\\alpha)(1+\\beta)/\\beta^2},
 
-which on the curve of Eq. 5 equals the paper's Eq. 9,
-``1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)`` (docs/design.md section 6).
+(:func:`two_branch_pressure_share`), which on the curve of Eq. 5
+(:func:`two_branch_unit_mean_beta`) equals the paper's Eq. 9,
+``1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)`` (:func:`two_branch_weak_moment`;
+docs/design.md section 6).
 
 Model comparison: Akaike's criterion ``AIC = 2 k - 2 ln L`` (k free
 parameters) of the unbinned likelihood on the same contacts (``x >= x_min``)
@@ -97,10 +99,9 @@ __all__ = [
     "two_branch_k",
     "two_branch_pdf",
     "mueth_pdf",
-    "eq5_beta",
-    "eq9_closed_form",
-    "eq9_general",
-    "pressure_share",
+    "two_branch_unit_mean_beta",
+    "two_branch_weak_moment",
+    "two_branch_pressure_share",
     "TIE_TOL",
     "X_MIN",
 ]
@@ -349,41 +350,45 @@ def mueth_pdf(x: ArrayLike, a: float, b: float, beta: float) -> NDArray[np.float
     return a * (1.0 - b * np.exp(-xs * xs)) * np.exp(-beta * xs)
 
 
-def eq5_beta(alpha: float) -> float:
-    """The beta of Eq. 5, ``sqrt((1 - alpha)(2 - alpha))`` (mean force 1); NaN if alpha >= 1.
+def two_branch_unit_mean_beta(alpha: float) -> float:
+    """The tail exponent that gives Eq. 3 (normalised by Eq. 4) unit mean: Eq. 5, ``beta^2 = (1 - alpha)(2 - alpha)``.
+
+    Returns ``sqrt((1 - alpha)(2 - alpha))``; NaN if alpha >= 1.
 
     Examples
     --------
-    >>> round(eq5_beta(0.0), 4), round(eq5_beta(0.3), 3)
+    >>> round(two_branch_unit_mean_beta(0.0), 4), round(two_branch_unit_mean_beta(0.3), 3)
     (1.4142, 1.091)
     """
     return float(np.sqrt((1 - alpha) * (2 - alpha))) if alpha < 1 else float("nan")
 
 
-def eq9_closed_form(alpha: float, beta: float) -> float:
-    """Paper's Eq. 9, ``p_w/p = 1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)``; exact only on Eq. 5."""
+def two_branch_weak_moment(alpha: float, beta: float) -> float:
+    """First moment of the weak branch of Eq. 3 normalised by Eq. 4, ``int_0^1 x P(x) dx = k / (2 - alpha)``.
+
+    This is the paper's Eq. 9, ``p_w/p = 1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)``, which
+    equals ``p_w/p`` only when the mean of P is 1, i.e. on the curve of Eq. 5
+    (:func:`two_branch_unit_mean_beta`); elsewhere use :func:`two_branch_pressure_share`.
+    NaN if alpha >= 1 or beta <= 0.
+
+    Examples
+    --------
+    >>> b = two_branch_unit_mean_beta(0.3)
+    >>> abs(two_branch_weak_moment(0.3, b) - two_branch_pressure_share(0.3, b)) < 1e-12
+    True
+    """
     if alpha >= 1 or beta <= 0:
         return float("nan")
     return 1.0 / ((2 - alpha) / (1 - alpha) + (2 - alpha) / beta)
 
 
-def eq9_general(alpha: float, beta: float) -> float:
-    """``p_w/p = 1 / (1 + (2-alpha)(1+beta)/beta^2)`` for Eq. 3 with any alpha < 2, beta > 0.
+def two_branch_pressure_share(alpha: float, beta: float, xi: float = 1.0) -> float:
+    """Share of ``int x P dx`` carried by ``x < xi`` for Eq. 3 (closed form), any alpha < 2, beta > 0.
 
-    Examples
-    --------
-    >>> round(eq9_general(0.0, 1.4), 3)   # the paper's p_w ~ 0.29 p
-    0.29
-    >>> abs(eq9_general(0.3, eq5_beta(0.3)) - eq9_closed_form(0.3, eq5_beta(0.3))) < 1e-12
-    True
-    """
-    if alpha >= 2 or beta <= 0:
-        return float("nan")
-    return 1.0 / (1.0 + (2 - alpha) * (1 + beta) / beta**2)
-
-
-def pressure_share(alpha: float, beta: float, xi: float = 1.0) -> float:
-    """Share of ``int x P dx`` carried by ``x < xi`` for Eq. 3 (closed form).
+    At the default ``xi = 1`` this is the weak share of the pressure in general,
+    ``p_w/p = 1 / (1 + (2-alpha)(1+beta)/beta^2)`` (the general form of the
+    paper's Eq. 9, :func:`two_branch_weak_moment`, valid off the curve of Eq. 5).
+    NaN if alpha >= 2 or beta <= 0.
 
     Notes
     -----
@@ -396,7 +401,10 @@ def pressure_share(alpha: float, beta: float, xi: float = 1.0) -> float:
         \\begin{cases} \\xi^{2-\\alpha}/(2-\\alpha) & \\xi \\le 1 \\\\
         W + S - e^{\\beta(1-\\xi)} (\\xi/\\beta + 1/\\beta^2) & \\xi > 1. \\end{cases}
 
-    At ``xi = 1`` it is :func:`eq9_general`.
+    Examples
+    --------
+    >>> round(two_branch_pressure_share(0.0, 1.4), 3)   # the paper's p_w ~ 0.29 p
+    0.29
     """
     if alpha >= 2 or beta <= 0:
         return float("nan")
@@ -742,7 +750,7 @@ def fit_mueth(
     return res
 
 
-def _eq5_derived(p: dict[str, float]) -> dict[str, float]:
+def _two_branch_derived(p: dict[str, float]) -> dict[str, float]:
     a, b = p["alpha"], p["beta"]
     lhs, rhs = b * b, (1 - a) * (2 - a)
     return {
@@ -750,7 +758,7 @@ def _eq5_derived(p: dict[str, float]) -> dict[str, float]:
         "eq5_beta_squared": lhs,
         "eq5_rhs": rhs,
         "eq5_relative_residual": (lhs - rhs) / rhs if rhs > 0 else float("nan"),
-        "eq5_beta": eq5_beta(a),
+        "eq5_beta": two_branch_unit_mean_beta(a),
     }
 
 
@@ -804,7 +812,7 @@ def fit_two_branch(
         k = n / v.size / (np.exp(_log_w(a, x_min, 1.0)) + 1.0 / b)
         return {"alpha": a, "beta": b, "k": float(k)}, -float(opt.fun), int(n)
 
-    return _bootstrap("two_branch", xs, est, (x_min, float("inf")), 2, n_boot, seed, derive=_eq5_derived)
+    return _bootstrap("two_branch", xs, est, (x_min, float("inf")), 2, n_boot, seed, derive=_two_branch_derived)
 
 
 def fit_exponential(
@@ -895,10 +903,10 @@ class WeakStrong:
         Measured ``sum_{weak} N / sum N`` (the ratio of Eq. 9's integrals on
         the data; the branch lengths enter in :mod:`contactopt.stress`).
     predicted_eq9 : float
-        Paper's Eq. 9 from the given alpha, beta (NaN without them, or xi != 1).
+        Paper's Eq. 9 (:func:`two_branch_weak_moment`) from the given alpha,
+        beta (NaN without them, or xi != 1).
     predicted_general : float
-        :func:`pressure_share` at xi from alpha, beta (equals
-        :func:`eq9_general` at xi = 1).
+        :func:`two_branch_pressure_share` at xi from alpha, beta.
     alpha, beta : float
         The exponents used for the predictions.
     message : str
@@ -949,8 +957,8 @@ def weak_strong(
         msg = (msg + "; " if msg else "") + "no alpha/beta given (or their fits are undefined): no prediction"
         pred9 = pred = float("nan")
     else:
-        pred9 = eq9_closed_form(a, b) if xi == 1.0 else float("nan")
-        pred = pressure_share(a, b, xi)
+        pred9 = two_branch_weak_moment(a, b) if xi == 1.0 else float("nan")
+        pred = two_branch_pressure_share(a, b, xi)
     return WeakStrong(float(xi), n_w, int(xs.size - n_w), n_w / xs.size, share, pred9, pred, a, b, msg)
 
 

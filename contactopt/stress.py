@@ -1,4 +1,4 @@
-"""Love--Weber stress, p and q, the Eq. 8 check, and the weak/strong split of
+"""Love--Weber stress, p and q, the pressure from the mean force (Eq. 8), and the weak/strong split of
 stress and fabric (the paper's Fig. 9).
 
 Formulation
@@ -99,7 +99,7 @@ __all__ = [
     "invariants",
     "principal",
     "fabric_tensor",
-    "eq8_check",
+    "pressure_from_mean_force",
     "shear_contribution",
     "fabric_split",
     "ISO_TOL",
@@ -346,9 +346,11 @@ def fabric_tensor(network: ContactNetwork, contacts: ArrayLike | None = None, n_
     return np.einsum("ak,al->kl", nrm, nrm) / n
 
 
-def eq8_check(network: ContactNetwork, r: ArrayLike | None = None, volume: VolumeSpec = "auto",
+def pressure_from_mean_force(network: ContactNetwork, r: ArrayLike | None = None, volume: VolumeSpec = "auto",
               sample: ForceSample | None = None) -> dict[str, float]:
-    """Eq. 8 with the ``1/d``: ``p = n_c <l N>/d``, and the uncorrelated ``n_c <l><N>/d``.
+    """The pressure from the contacts' mean force and branch length (the paper's Eq. 8), against the tensor's.
+
+    Eq. 8 with the ``1/d``: ``p = n_c <l N>/d``, and the uncorrelated ``n_c <l><N>/d``.
 
     Returns
     -------

@@ -8,9 +8,6 @@ from scipy.integrate import quad
 
 from contactopt.distribution import (
     compare_models,
-    eq5_beta,
-    eq9_closed_form,
-    eq9_general,
     fit_exponential_tail,
     fit_mueth,
     fit_power_law,
@@ -18,10 +15,12 @@ from contactopt.distribution import (
     force_sample,
     histogram,
     mueth_pdf,
-    pressure_share,
     strong_network,
     two_branch_k,
     two_branch_pdf,
+    two_branch_pressure_share,
+    two_branch_unit_mean_beta,
+    two_branch_weak_moment,
     weak_strong,
 )
 from contactopt.errors import ContactoptError
@@ -59,7 +58,7 @@ def test_uniform_plus_exponential_gives_back_beta():
 
 
 def test_eq3_form_alpha_03_gives_back_alpha_and_eq5():
-    beta = eq5_beta(0.3)
+    beta = two_branch_unit_mean_beta(0.3)
     assert beta == pytest.approx(1.091, abs=5e-4)
     x = sample_two_branch(0.3, beta, 20000, seed=7)
     weak = fit_power_law(x, n_boot=100, seed=0)
@@ -102,7 +101,7 @@ def test_mueth_fit_recovers_its_own_parameters():
 
 
 def test_model_comparison_prefers_the_true_form():
-    x = sample_two_branch(0.3, eq5_beta(0.3), 10000, seed=11)
+    x = sample_two_branch(0.3, two_branch_unit_mean_beta(0.3), 10000, seed=11)
     cmp = compare_models(x, n_boot=0)
     assert cmp.best == "two_branch"
     assert cmp.delta_aic["exponential"] > 10
@@ -118,24 +117,27 @@ def numerical_share(alpha: float, beta: float, xi: float = 1.0) -> float:
     return top / (quad(xp, 0, 1.0)[0] + quad(xp, 1.0, np.inf)[0])
 
 
-def test_eq9_closed_form_on_the_eq5_curve():
+def test_eq9_weak_moment_on_the_eq5_curve():
     for alpha in (0.0, 0.3, -0.2, 0.6):
-        beta = eq5_beta(alpha)
+        beta = two_branch_unit_mean_beta(alpha)
         num = numerical_share(alpha, beta)
-        assert num == pytest.approx(eq9_closed_form(alpha, beta), rel=1e-7)
-        assert num == pytest.approx(eq9_general(alpha, beta), rel=1e-7)
-    assert eq9_closed_form(0.3, 1.091) == pytest.approx(numerical_share(0.3, 1.091), rel=1e-3)
+        assert num == pytest.approx(two_branch_weak_moment(alpha, beta), rel=1e-7)
+        assert num == pytest.approx(two_branch_pressure_share(alpha, beta), rel=1e-7)
+    assert two_branch_weak_moment(0.3, 1.091) == pytest.approx(numerical_share(0.3, 1.091), rel=1e-3)
     # paper: p_w ~ 0.29 p for alpha = 0, beta = 1.4
-    assert eq9_general(0.0, 1.4) == pytest.approx(0.29, abs=0.005)
+    assert two_branch_pressure_share(0.0, 1.4) == pytest.approx(0.29, abs=0.005)
 
 
-def test_eq9_general_expression_off_the_curve():
+def test_eq9_general_share_off_the_curve():
     for alpha, beta in ((0.0, 1.0), (0.3, 2.0), (0.5, 0.7), (1.2, 1.5)):
-        assert numerical_share(alpha, beta) == pytest.approx(eq9_general(alpha, beta), rel=1e-7)
-    # the closed form of Eq. 9 is not general
-    assert abs(eq9_closed_form(0.0, 1.0) - numerical_share(0.0, 1.0)) > 0.01
+        assert numerical_share(alpha, beta) == pytest.approx(two_branch_pressure_share(alpha, beta), rel=1e-7)
+    # the closed form of Eq. 9 is not general: it is the weak branch's first moment, p_w/p only at mean 1
+    assert abs(two_branch_weak_moment(0.0, 1.0) - numerical_share(0.0, 1.0)) > 0.01
+    for alpha, beta in ((0.0, 1.0), (0.3, 2.0), (0.5, 0.7)):
+        weak = quad(lambda v, a=alpha, b=beta: v * float(two_branch_pdf(v, a, b)), 0, 1.0, epsabs=1e-13)[0]
+        assert two_branch_weak_moment(alpha, beta) == pytest.approx(weak, rel=1e-7)
     for xi in (0.3, 1.0, 2.5):
-        assert pressure_share(0.3, 2.0, xi) == pytest.approx(numerical_share(0.3, 2.0, xi), rel=1e-7)
+        assert two_branch_pressure_share(0.3, 2.0, xi) == pytest.approx(numerical_share(0.3, 2.0, xi), rel=1e-7)
 
 
 # ----------------------------------------------------------- partitions
@@ -144,7 +146,7 @@ def test_weak_strong_on_sampled_data():
     ws = weak_strong(x, alpha=0.0, beta=1.4)
     assert ws.weak_fraction == pytest.approx(two_branch_k(0.0, 1.4), abs=0.02)
     assert ws.pressure_share == pytest.approx(ws.predicted_general, abs=0.02)
-    assert ws.predicted_eq9 == pytest.approx(eq9_closed_form(0.0, 1.4))
+    assert ws.predicted_eq9 == pytest.approx(two_branch_weak_moment(0.0, 1.4))
 
 
 def test_equal_forces_are_documented_not_a_crash():

@@ -11,9 +11,9 @@ from contactopt.errors import ContactoptError
 from contactopt.library import disk_four_walls, random_network
 from contactopt.network import ContactNetwork
 from contactopt.stress import (
-    eq8_check,
     fabric_split,
     invariants,
+    pressure_from_mean_force,
     principal,
     sample_volume,
     shear_contribution,
@@ -135,10 +135,10 @@ def test_volumes():
         sample_volume(net, "cell")
 
 
-def test_eq8_check():
+def test_pressure_from_mean_force_eq8():
     net = random_network(n=64, seed=6)
     net = net.with_forces(np.array(net.meta["r0"]))
-    chk = eq8_check(net)
+    chk = pressure_from_mean_force(net)
     assert chk["p_eq8"] == pytest.approx(chk["p"], rel=1e-12)
     lengths = np.linalg.norm(net.branch_vectors, axis=1)
     N = net.normal_forces

@@ -49,7 +49,7 @@ JSON keys
     ``q``, ``q_over_p``, ``principal_values``, ``principal_directions``,
     ``major_angle_deg``, ``volume``, ``volume_method``.
 ``eq8``
-    :func:`contactopt.stress.eq8_check`.
+    :func:`contactopt.stress.pressure_from_mean_force`.
 ``fabric``
     :func:`contactopt.stress.fabric_split` at ``xi``.
 ``shear_contribution``
@@ -73,18 +73,18 @@ import numpy as np
 from ..distribution import (
     X_MIN,
     compare_models,
-    eq9_closed_form,
     fit_exponential_tail,
     fit_power_law,
     force_sample,
     histogram,
-    pressure_share,
     strong_network,
+    two_branch_pressure_share,
+    two_branch_weak_moment,
     weak_strong,
 )
 from ..errors import ContactoptError
 from ..network import ContactNetwork
-from ..stress import eq8_check, fabric_split, shear_contribution, stress_state
+from ..stress import fabric_split, pressure_from_mean_force, shear_contribution, stress_state
 from ..structure import FORCE_FLOOR, coordination, force_carrying, geometric_contacts
 from ._input import add_input_arguments, read_input
 
@@ -136,8 +136,8 @@ def analyse_network(
     ws = weak_strong(smp, xi, alpha=weak.params.get("alpha"), beta=tail.params.get("beta"))
     ws_d = ws.as_dict()
     a2, b2 = two.params.get("alpha", math.nan), two.params.get("beta", math.nan)
-    ws_d["predicted_eq9_two_branch"] = eq9_closed_form(a2, b2) if xi == 1.0 and two.defined else math.nan
-    ws_d["predicted_general_two_branch"] = pressure_share(a2, b2, xi) if two.defined else math.nan
+    ws_d["predicted_eq9_two_branch"] = two_branch_weak_moment(a2, b2) if xi == 1.0 and two.defined else math.nan
+    ws_d["predicted_general_two_branch"] = two_branch_pressure_share(a2, b2, xi) if two.defined else math.nan
     curve = shear_contribution(network, xi=None, volume=volume, exclude_walls=exclude_walls, floor=floor)
     return {
         "network": {"dim": network.dim, "n_particles": network.n_particles, "n_boundaries": network.n_boundaries,
@@ -156,7 +156,7 @@ def analyse_network(
         "weak_strong": ws_d,
         "strong_network": strong_network(network, smp, xi),
         "stress": stress_state(network, volume=volume).as_dict(),
-        "eq8": eq8_check(network, volume=volume, sample=smp),
+        "eq8": pressure_from_mean_force(network, volume=volume, sample=smp),
         "fabric": fabric_split(network, xi=xi, exclude_walls=exclude_walls, floor=floor, volume=volume),
         "shear_contribution": {"q_over_p": curve.q_over_p, "at_xi": curve.at(xi), "message": curve.message,
                                "curve": {k: v.tolist() for k, v in (("xi", curve.xi), ("p_below", curve.p_below),
