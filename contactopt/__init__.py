@@ -11,7 +11,6 @@ from . import library
 from .assembly import (
     DofMap,
     body_residuals,
-    cell_stress,
     delassus,
     dof_map,
     equilibrium_matrix,
@@ -73,7 +72,7 @@ __all__ = [
     "ContactNetwork", "PeriodicCell", "Wall", "Cylinder", "detect_contacts", "detect_pairs", "local_basis",
     # assembly
     "equilibrium_matrix", "load_vector", "mass_vector", "delassus", "dof_map", "DofMap",
-    "relative_velocity", "body_residuals", "cell_stress",
+    "relative_velocity", "body_residuals",
     # counting
     "structure", "Structure", "numerical_rank", "rattlers", "coordination", "force_carrying",
     "geometric_contacts", "self_stress_basis",

@@ -19,7 +19,8 @@ translational DOFs of the boundary bodies, and the cell strain components
 and, by duality of power, ``H r`` is the generalised contact force: on a
 particle, the sum of the contact forces (and torques) it receives; on a cell
 strain DOF ``(alpha, beta)``, ``sum_a sym(f_a (x) b_a)_{alpha beta} = V
-sym(sigma)_{alpha beta}`` (Love--Weber, compression positive). Static
+sym(sigma)_{alpha beta}`` (Love--Weber, compression positive; the stress
+is computed by :func:`contactopt.stress.stress_tensor` with ``volume="cell"``). Static
 equilibrium on the free DOFs is
 
 .. math::  H r + F = 0,
@@ -54,7 +55,6 @@ __all__ = [
     "delassus",
     "relative_velocity",
     "body_residuals",
-    "cell_stress",
 ]
 
 KIND_TRANSLATION = 0
@@ -348,21 +348,3 @@ def body_residuals(
     F = load_vector(network, fr)
     return (H @ rr[:, :m].ravel() + F) / dof_map(network, fr).scale
 
-
-def cell_stress(network: ContactNetwork, r: ArrayLike | None = None) -> NDArray[np.float64]:
-    """Love--Weber mean stress ``sym(sum_a f_a (x) b_a) / V`` (compression positive).
-
-    ``f_a`` is the global force on j from the local reaction ``r`` (default the
-    network's forces), ``b_a`` the minimum-image branch vector
-    (:attr:`ContactNetwork.branch_vectors`), ``V`` the periodic cell volume (area
-    in 2D). This is what the cell rows of H times r give, divided by V.
-    """
-    if network.cell is None:
-        raise NetworkError("cell_stress: the network has no periodic cell; use contactopt.stress for a box")
-    rr = network.forces if r is None else np.asarray(r, dtype=float)
-    if rr is None:
-        raise NetworkError("cell_stress: the network carries no forces; pass r")
-    rr = rr.reshape(network.n_contacts, -1) if rr.size else np.zeros((0, 1))
-    f = np.einsum("akl,ak->al", network.basis[:, : rr.shape[1]], rr)
-    s = np.einsum("ak,al->kl", f, network.branch_vectors) / network.cell.volume
-    return 0.5 * (s + s.T)

@@ -16,8 +16,11 @@ particle centre, which is ``x_j - c_a`` up to half the overlap),
 compression positive (docs/design.md section 2). Wall contacts are included: the
 sum is then the stress of the particles averaged over the region bounded by
 the walls, which is the ``V`` used. The skew part (zero at equilibrium
-without external torques) is reported as ``asymmetry``. In a periodic cell
-this is exactly :func:`contactopt.assembly.cell_stress`.
+without external torques) is reported as ``asymmetry``. This module is the
+one implementation of the Love--Weber sum: in a periodic cell the cell rows
+of ``H r`` (:func:`contactopt.equilibrium_matrix`) are ``V sym(sigma)`` with
+``volume="cell"``, and the prescribed stress ``sigma_0`` that the readers and
+the MD export give a periodic packing is ``stress_tensor(network, r, volume="cell")``.
 
 The volume ``V`` (area in 2D) is chosen by ``volume``:
 
@@ -122,9 +125,9 @@ def contact_forces(network: ContactNetwork, r: ArrayLike | None = None) -> NDArr
     rr = network.forces if r is None else np.asarray(r, dtype=float)
     if rr is None:
         raise ContactoptError("stress: the network carries no contact forces; pass r or solve first")
-    if rr.size % max(network.n_contacts, 1) or rr.ndim > 2:
+    if rr.size % max(network.n_contacts, 1) or rr.ndim > 2 or (network.n_contacts == 0 and rr.size):
         raise ContactoptError(f"stress: r must be (n_c, m) with n_c = {network.n_contacts}, got shape {rr.shape}")
-    rr = rr.reshape(network.n_contacts, -1)
+    rr = rr.reshape(network.n_contacts, -1) if network.n_contacts else np.zeros((0, 1))
     if rr.shape[1] > network.dim:
         raise ContactoptError(f"stress: r has {rr.shape[1]} components per contact; at most d = {network.dim}")
     return np.einsum("akl,ak->al", network.basis[:, : rr.shape[1]], rr)
@@ -233,7 +236,14 @@ def stress_tensor(
     contacts : bool mask or indices, optional
         Restrict the sum (the volume stays the whole sample's).
     volume : str or float
-        See :func:`sample_volume`.
+        See :func:`sample_volume`. ``"cell"`` gives the mean stress of a
+        periodic cell, whose ``V sym(sigma)`` the cell rows of ``H r`` carry.
+
+    Raises
+    ------
+    ContactoptError
+        Without forces, with ``r`` of the wrong size, or a volume that does
+        not exist for this network (e.g. ``"cell"`` without a periodic cell).
 
     Examples
     --------

@@ -20,7 +20,6 @@ from contactopt import (
     PeriodicCell,
     Wall,
     body_residuals,
-    cell_stress,
     delassus,
     detect_contacts,
     dof_map,
@@ -30,6 +29,7 @@ from contactopt import (
     relative_velocity,
 )
 from contactopt.library import random_network
+from contactopt.stress import stress_tensor
 
 # ----------------------------------------------------------------- helpers
 
@@ -460,7 +460,8 @@ def test_cell_rows_give_V_times_love_weber_stress(dim, friction):
     # the frictional stress is not symmetric by itself: the rows see its symmetric part only
     if friction:
         assert np.abs(sigma - sigma.T).max() > 1e-6
-    np.testing.assert_allclose(cell_stress(net, r), sym, rtol=1e-12, atol=1e-12)
+    # the stress module computes the same stress (one implementation of the Love-Weber sum)
+    np.testing.assert_allclose(stress_tensor(net, r, volume="cell"), sym, rtol=1e-12, atol=1e-12)
     # and the load -V sym(sigma_0) cancels them when sigma_0 is that stress
     loaded = net.replace(cell=PeriodicCell(net.cell.lo, net.cell.hi, net.cell.periodic, stress=sigma))
     F = load_vector(loaded, friction)
@@ -621,4 +622,4 @@ def test_edge_cases_without_contacts_or_periodic_directions():
     assert delassus(free).shape == (0, 0)
     assert relative_velocity(free, np.zeros((2, 2))).shape == (0, 2)
     empty_cell = ContactNetwork(x, [0.5, 0.5], cell=PeriodicCell([0, 0], [3, 3], [True, True]))
-    np.testing.assert_array_equal(cell_stress(empty_cell, np.zeros((0, 2))), np.zeros((2, 2)))
+    np.testing.assert_array_equal(stress_tensor(empty_cell, np.zeros((0, 2)), volume="cell"), np.zeros((2, 2)))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from contactopt.assembly import cell_stress
+from contactopt.assembly import dof_map, equilibrium_matrix
 from contactopt.bodies import Cylinder, Wall
 from contactopt.errors import ContactoptError
 from contactopt.library import disk_four_walls, random_network
@@ -104,13 +104,23 @@ def test_rigid_rotation_rotates_sigma(dim, friction):
     assert invariants(s1) == pytest.approx(invariants(s0))
 
 
-def test_periodic_cell_agrees_with_cell_stress():
-    net = random_network(n=49, boundary="periodic", seed=2, mu=0.4, friction_load=True)
+@pytest.mark.parametrize("dim", [2, 3])
+def test_cell_rows_of_H_r_are_V_sym_sigma(dim):
+    # docs/design.md section 2: the cell rows of H r are V sym(sigma), sigma from this module
+    net = random_network(n=49 if dim == 2 else 27, dim=dim, boundary="periodic", seed=2, mu=0.4, friction_load=True)
     net = net.with_forces(np.array(net.meta["r0"]))
-    assert np.any(net.shifts)
+    assert np.any(net.shifts) and net.cell.stress is not None
     st = stress_state(net)
-    assert st.volume_method == "cell"
-    assert np.allclose(st.sigma, cell_stress(net), rtol=1e-13, atol=0)
+    assert st.volume_method == "cell" and st.volume == pytest.approx(np.prod(net.cell.hi - net.cell.lo))
+    assert st.asymmetry > 1e-6  # frictional forces: the raw sum has a skew part that the rows do not see
+    H = equilibrium_matrix(net, friction=True)
+    rows = np.flatnonzero(dof_map(net, friction=True).kind == 2)
+    Hr = H @ net.forces.ravel()
+    comps = net.cell.strain_components()
+    assert len(comps) == rows.size == dim * (dim + 1) // 2
+    np.testing.assert_allclose(Hr[rows], [st.volume * st.sigma[a, b] for a, b in comps],
+                               rtol=1e-12, atol=1e-12 * st.volume * abs(st.p))
+    assert np.array_equal(stress_tensor(net, volume="cell"), st.sigma)
     # the network's loads were built so that the cell's prescribed stress is the stress of r0
     assert np.allclose(st.sigma, net.cell.stress, rtol=1e-10, atol=1e-12)
 

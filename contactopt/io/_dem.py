@@ -15,7 +15,7 @@ module then
   of :mod:`contactopt.frames`; the normal force is kept as the file gives it;
 * sets the default load that makes the packing a static problem: a periodic
   cell gets the symmetric mean stress of the file's forces
-  (:func:`contactopt.assembly.cell_stress`) and particles zero loads, or
+  (:func:`contactopt.stress.stress_tensor`, ``volume="cell"``) and particles zero loads, or
   their weight ``m g`` when the reader knows the gravity; a boundary body
   with loaded DOFs gets, on those DOFs, the file's total reaction on it (the
   sum of the forces it exerts on its particles);
@@ -31,10 +31,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from ..assembly import cell_stress
 from ..bodies import Boundary, Cylinder, Wall
 from ..errors import FormatError, NetworkError
 from ..network import ContactNetwork, PeriodicCell
+from ..stress import stress_tensor
 from .quality import static_imbalance
 
 __all__ = ["build_network", "check_pairs", "index_ids"]
@@ -152,7 +152,7 @@ def build_network(
             r[:, 1:] = tan
     stress = None
     if free_cell is not None and np.any(free_cell.periodic):
-        stress = cell_stress(geo, r)
+        stress = stress_tensor(geo, r, volume="cell")
     f_on_j = np.einsum("akl,ak->al", geo.basis, r)
     bnd = []
     for k, b in enumerate(geo.boundaries):

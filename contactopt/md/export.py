@@ -23,10 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from ..assembly import cell_stress
 from ..errors import NetworkError
 from ..frames import local_basis
 from ..network import ContactNetwork, PeriodicCell
+from ..stress import stress_tensor
 from .boundaries import to_boundaries
 from .kernels import pair_geometry
 from .state import MDState
@@ -83,7 +83,7 @@ def to_network(state: MDState, hold_as_loaded: Sequence[str] = (), meta: dict[st
     r = np.einsum("akl,al->ak", local_basis(net.normals), f)
     net = net.with_forces(r)
     if cell is not None:
-        sigma = cell_stress(net, r)
+        sigma = stress_tensor(net, r, volume="cell")
         net = net.replace(cell=PeriodicCell(state.box_lo, state.box_hi, state.periodic, stress=sigma),
                           shifts=all_shifts)
     return net
