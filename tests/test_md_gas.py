@@ -31,10 +31,14 @@ def total_energy(st) -> float:
 def test_energy_drift_velocity_verlet():
     st = gas(0, periodic=False)
     e0 = total_energy(st)
-    energies = []
-    run(st, 10_000, callback=lambda p: energies.append(p.kinetic + p.elastic), progress_every=100)
-    n_coll = st.n_rebuilds
-    assert n_coll > 5  # the particles did move and collide
+    energies, touching = [], []
+
+    def record(p):
+        energies.append(p.kinetic + p.elastic)
+        touching.append(p.n_contacts)
+
+    run(st, 10_000, callback=record, progress_every=100)
+    assert st.n_rebuilds > 5 and sum(touching) > 0  # the particles did move, and collided
     drift = abs(total_energy(st) - e0) / e0
     assert drift < 1e-4
     assert max(abs(np.array(energies) - e0)) / e0 < 1e-3

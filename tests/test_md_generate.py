@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from contactopt import io as cio
-from contactopt.assembly import body_residuals
+from contactopt.assembly import body_residuals, dof_map, equilibrium_matrix, load_vector
 from contactopt.cli import main
 from contactopt.md.protocols import BiaxialCompression, BiaxialShear, SimpleShear, generate
 
@@ -69,9 +69,21 @@ def test_simple_shear_lees_edwards():
     # the packing resists the shear v_x = gamma_dot y: sigma_xy < 0 in the compression-positive convention
     sigma = net.cell.stress
     assert sigma[0, 1] < -0.05 * sigma[0, 0] and sigma[0, 0] > 0
-    # the forces balance the particles (dynamic packing: residual relative to <N> is finite, not tiny)
-    resid = body_residuals(net, net.forces)
-    assert np.all(np.isfinite(resid))
+    # a sheared packing is not static: on each particle H r + F is the MD's net force m a (to 1e-9 <N>,
+    # compared with the MD's own force arrays at the recorded step), and it is not small
+    state = res.state
+    assert state.step == net.meta["md_step"]
+    dofs = dof_map(net, friction=True)
+    g = equilibrium_matrix(net, friction=True) @ net.forces.ravel() + load_vector(net, friction=True)
+    mean_n = float(net.forces[:, 0].mean())
+    np.testing.assert_allclose(g[dofs.particle_translation], state.force, rtol=0, atol=1e-9 * mean_n)
+    np.testing.assert_allclose(g[dofs.particle_rotation], state.torque, rtol=0,
+                               atol=1e-9 * mean_n * float(state.radius.max()))
+    assert np.abs(g[dofs.particle_translation]).max() > 1e-2 * mean_n
+    # the cell rows balance exactly: the exported sigma_0 is the Love-Weber stress of the exported forces
+    cell_rows = dofs.kind == 2
+    assert cell_rows.sum() == 3
+    np.testing.assert_allclose(g[cell_rows], 0.0, atol=1e-12 * net.cell.volume * float(np.trace(sigma)))
 
 
 def test_simple_shear_rate_must_be_positive():

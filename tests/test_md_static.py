@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import contactopt
-from contactopt.assembly import body_residuals, equilibrium_matrix
+from contactopt.assembly import body_residuals, dof_map, equilibrium_matrix
 from contactopt.md.contact_law import ContactLaw
 from contactopt.md.export import to_network
 from contactopt.md.protocols import BiaxialCompression, UniaxialCompression, generate
@@ -67,8 +67,6 @@ def triangular_lattice(n_side: int, strain: tuple[float, float]):
 
 
 def test_affine_lattice_matches_min_compliance():
-    if not hasattr(contactopt, "solve_static"):
-        pytest.skip("contactopt.solve_static not available")
     k_n = 1e4
     x, radii, L = triangular_lattice(6, (2e-3, 5e-4))
     law = ContactLaw("linear", k_n, 0.3, mu=0.0, tangential="none")
@@ -83,16 +81,23 @@ def test_affine_lattice_matches_min_compliance():
 
 
 def test_disordered_packing_differs_by_a_self_stress(biaxial):
-    if not hasattr(contactopt, "solve_static"):
-        pytest.skip("contactopt.solve_static not available")
     net = biaxial.network
     k_n = biaxial.state.law_pp.k_n
     res = contactopt.solve_static(net, formulation="min_compliance", method="clarabel", friction=True,
                                   options={"stiffness": k_n})
-    diff = net.forces - res.r
-    rel = float(np.linalg.norm(diff) / np.linalg.norm(net.forces))
-    # not the same forces (a self-stress of the hyperstatic packing) ...
-    assert rel > 1e-3
-    # ... and the difference is a self-stress: it loads no body
-    H = equilibrium_matrix(net, friction=True)
-    assert np.linalg.norm(H @ diff.ravel()) < 1e-2 * np.linalg.norm(net.forces)
+    assert res.status == "solved"
+    diff = (net.forces - res.r).ravel()
+    # split the difference with an SVD of the scaled H (computed here, not by contactopt): its component in
+    # the row space of H is what unbalances bodies, its component in the null space is a self-stress
+    dofs = dof_map(net, friction=True)
+    Hs = equilibrium_matrix(net, friction=True).toarray() / dofs.scale[:, None]
+    _, sv, vt = np.linalg.svd(Hs)
+    rank = int(np.sum(sv > sv[0] * max(Hs.shape) * np.finfo(float).eps))
+    assert rank < Hs.shape[1]  # hyperstatic: a self-stress space exists
+    row = vt[:rank].T @ (vt[:rank] @ diff)
+    self_stress = diff - row
+    size = np.linalg.norm(net.forces)
+    # not the same forces: they differ by a self-stress of more than 1 % of the forces ...
+    assert np.linalg.norm(self_stress) > 1e-2 * size
+    # ... and the difference is that self-stress, up to the MD's residual (the rest is < 1 % of it)
+    assert np.linalg.norm(row) < 1e-2 * np.linalg.norm(self_stress)
