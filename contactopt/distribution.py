@@ -25,6 +25,19 @@ Definitions (used by :mod:`contactopt.stress`, :mod:`contactopt.plotting` and
   uncertainty of ``<N>`` is included; the 2.5--97.5 % percentile interval is
   reported too. A fit that is undefined for the data (e.g. no contact above
   the mean) returns NaN values, ``defined=False`` and a message.
+* **Degenerate samples.** A fit warns (a :class:`UserWarning`, also kept in
+  ``FitResult.warnings``) when it rests on fewer than
+  :data:`MIN_FIT_CONTACTS` = 50 contacts in its range (for the two-branch
+  form: on either branch): the relative standard error of a
+  maximum-likelihood exponent is about ``1/sqrt(n)`` (exactly so for the
+  tail's ``beta = 1/mean(x - 1)``), 14 % at 50 contacts, as large as the
+  differences the paper discusses (beta 1.4 against 1.0-1.2), and a
+  bootstrap of so few contacts underestimates it. It also warns when the
+  sample comes from a network with no load-bearing structure: fewer than
+  :data:`MIN_NETWORK_Z` = 1 force-carrying particle--particle contact per
+  particle (``z = 2 n_pp / n_particles``), e.g. a sub-monolayer pinched
+  between two walls, whose forces are wall reactions, not a force network
+  (:attr:`ForceSample.warnings`).
 
 Models (x = N/<N>)
 ------------------
@@ -65,6 +78,7 @@ Mueth, Jaeger & Nagel, Phys. Rev. E 57, 3164 (1998), doi:10.1103/PhysRevE.57.316
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -104,6 +118,8 @@ __all__ = [
     "two_branch_pressure_share",
     "TIE_TOL",
     "X_MIN",
+    "MIN_FIT_CONTACTS",
+    "MIN_NETWORK_Z",
 ]
 
 TIE_TOL = 1e-9
@@ -113,6 +129,12 @@ X_MIN = 1e-3
 the mean to be set by the numerical precision (Sec. III)."""
 N_BOOT = 200
 """Default number of bootstrap resamples."""
+MIN_FIT_CONTACTS = 50
+"""Fits on fewer contacts in their range warn (module docstring: the exponent's
+relative standard error ``1/sqrt(n)`` exceeds 14 %)."""
+MIN_NETWORK_Z = 1.0
+"""Samples of networks with fewer force-carrying particle--particle contacts per
+particle (``2 n_pp / n_particles``) warn: the forces form no network."""
 
 
 # ----------------------------------------------------------------- sample
@@ -141,6 +163,15 @@ class ForceSample:
     floor : float
         The relative floor used.
     exclude_walls : bool
+    z_force_carrying : float
+        Force-carrying particle--particle contacts per particle of the
+        network, ``2 n_pp / n_particles`` (all of the network's contacts,
+        whatever ``exclude_walls``).
+    force_unit : str
+        Unit of ``mean_force`` (:attr:`ContactNetwork.force_unit`).
+    warnings : tuple of str
+        Why statistics of this sample may mislead (module docstring); every
+        fit on the sample repeats them.
     """
 
     x: NDArray[np.float64]
@@ -152,6 +183,9 @@ class ForceSample:
     n_negative: int
     floor: float
     exclude_walls: bool
+    z_force_carrying: float = float("nan")
+    force_unit: str = "N"
+    warnings: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
@@ -162,6 +196,7 @@ class ForceSample:
             "n_used": self.n, "mean_force": self.mean_force, "n_contacts": self.n_contacts,
             "n_wall_excluded": self.n_wall_excluded, "n_below_floor": self.n_below_floor,
             "n_negative": self.n_negative, "floor": self.floor, "exclude_walls": self.exclude_walls,
+            "z_force_carrying": self.z_force_carrying, "force_unit": self.force_unit, "warnings": list(self.warnings),
         }
 
 
@@ -203,6 +238,13 @@ def force_sample(
         )
     idx = np.flatnonzero(use)
     mean = float(rr[idx].mean())
+    n_pp = int(np.sum(carrying & ~network.is_wall_contact))
+    z = 2.0 * n_pp / max(network.n_particles, 1)
+    notes: tuple[str, ...] = ()
+    if z < MIN_NETWORK_Z:
+        notes = (f"no load-bearing network: {n_pp} force-carrying particle-particle contact(s) for "
+                 f"{network.n_particles} particles (z = {z:.3g} < {MIN_NETWORK_Z:g}); the forces are mostly "
+                 f"wall reactions ({int(np.sum(carrying & network.is_wall_contact))} wall contacts carry force)",)
     return ForceSample(
         x=rr[idx] / mean,
         contacts=idx,
@@ -213,6 +255,9 @@ def force_sample(
         n_negative=int(np.sum(considered & (rr < 0))),
         floor=float(floor),
         exclude_walls=exclude_walls,
+        z_force_carrying=z,
+        force_unit=network.force_unit,
+        warnings=notes,
     )
 
 
@@ -446,6 +491,10 @@ class FitResult:
         Quantities computed from the parameters (e.g. Eq. 4's k, Eq. 5's check).
     derived_stderr : dict
         Their bootstrap standard deviations.
+    warnings : list of str
+        Why the fit may mislead: too few contacts in its range, or a sample
+        without a load-bearing network (module docstring); each was also
+        emitted as a :class:`UserWarning`.
     """
 
     model: str
@@ -463,6 +512,7 @@ class FitResult:
     message: str = ""
     derived: dict[str, float] = field(default_factory=dict)
     derived_stderr: dict[str, float] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     def __getitem__(self, key: str) -> float:
         return self.params[key]
@@ -491,7 +541,7 @@ class FitResult:
             "n_used": self.n_used, "n_boot": self.n_boot, "seed": self.seed,
             "log_likelihood": self.log_likelihood, "aic": self.aic, "n_params": self.n_params,
             "defined": self.defined, "message": self.message, "derived": self.derived,
-            "derived_stderr": self.derived_stderr,
+            "derived_stderr": self.derived_stderr, "warnings": list(self.warnings),
         }
 
 
@@ -555,6 +605,19 @@ def _check_x(x: ArrayLike | ForceSample) -> NDArray[np.float64]:
     return xs
 
 
+def _with_warnings(res: FitResult, x: ArrayLike | ForceSample, counts: dict[str, int]) -> FitResult:
+    """Record in ``res.warnings``, and emit as UserWarnings, why the fit may mislead (module docstring):
+    the sample's own warnings, and fewer than ``MIN_FIT_CONTACTS`` of any of ``counts`` (a defined fit)."""
+    notes = list(x.warnings) if isinstance(x, ForceSample) else []
+    if res.defined:
+        notes += [f"{n} {what} (fewer than {MIN_FIT_CONTACTS}): the exponent's relative error is about "
+                  f"1/sqrt(n) = {1 / np.sqrt(max(n, 1)):.0%}" for what, n in counts.items() if n < MIN_FIT_CONTACTS]
+    for note in notes:
+        warnings.warn(f"{res.model} fit: {note}", UserWarning, stacklevel=3)
+    res.warnings = notes
+    return res
+
+
 def _check_args(x_min: float, n_boot: int) -> None:
     if not (0 < x_min < 1):
         raise ContactoptError(f"fit: x_min must be in (0, 1), got {x_min}")
@@ -590,7 +653,8 @@ def fit_exponential_tail(
         return ({"beta": beta, "amplitude": float(t.size / v.size * beta * np.exp(beta * x0))},
                 t.size * (np.log(beta) - 1.0), int(t.size))
 
-    return _bootstrap("exponential_tail", xs, est, (x0, float("inf")), 1, n_boot, seed)
+    res = _bootstrap("exponential_tail", xs, est, (x0, float("inf")), 1, n_boot, seed)
+    return _with_warnings(res, x, {f"contacts with N/<N> > {x0:g}": res.n_used})
 
 
 def _log_w(alpha: float, lo: float, hi: float) -> float:
@@ -630,7 +694,8 @@ def fit_power_law(
         return ({"alpha": a, "amplitude": float(w.size / v.size / np.exp(_log_w(a, x_min, x_max)))},
                 -float(opt.fun), int(w.size))
 
-    return _bootstrap("power_law", xs, est, (x_min, x_max), 1, n_boot, seed)
+    res = _bootstrap("power_law", xs, est, (x_min, x_max), 1, n_boot, seed)
+    return _with_warnings(res, x, {f"contacts with {x_min:g} <= N/<N> < {x_max:g}": res.n_used})
 
 
 def _log_mueth_norm(b: float, beta: float, lo: float) -> float:
@@ -747,7 +812,7 @@ def fit_mueth(
     if res.defined and res.params["b"] > 1 - 1e-6:
         note = "b is at its bound 1 (f(0) = 0): the data fall towards N = 0 faster than Eq. 2 allows"
         res.message = f"{res.message}; {note}" if res.message else note
-    return res
+    return _with_warnings(res, x, {f"contacts with N/<N> >= {x_min:g}": res.n_used})
 
 
 def _two_branch_derived(p: dict[str, float]) -> dict[str, float]:
@@ -812,7 +877,11 @@ def fit_two_branch(
         k = n / v.size / (np.exp(_log_w(a, x_min, 1.0)) + 1.0 / b)
         return {"alpha": a, "beta": b, "k": float(k)}, -float(opt.fun), int(n)
 
-    return _bootstrap("two_branch", xs, est, (x_min, float("inf")), 2, n_boot, seed, derive=_two_branch_derived)
+    res = _bootstrap("two_branch", xs, est, (x_min, float("inf")), 2, n_boot, seed, derive=_two_branch_derived)
+    in_range = xs[xs >= x_min]
+    n_weak = int(np.sum(in_range < 1 - TIE_TOL))
+    return _with_warnings(res, x, {f"weak contacts with {x_min:g} <= N/<N> < 1": n_weak,
+                                   "strong contacts with N/<N> >= 1": int(in_range.size - n_weak)})
 
 
 def fit_exponential(
@@ -831,7 +900,8 @@ def fit_exponential(
         amp = w.size / v.size / s * np.exp(x_min / s)
         return {"scale": s, "amplitude": float(amp)}, -w.size * (np.log(s) + 1.0), int(w.size)
 
-    return _bootstrap("exponential", xs, est, (x_min, float("inf")), 1, n_boot, seed)
+    res = _bootstrap("exponential", xs, est, (x_min, float("inf")), 1, n_boot, seed)
+    return _with_warnings(res, x, {f"contacts with N/<N> >= {x_min:g}": res.n_used})
 
 
 @dataclass

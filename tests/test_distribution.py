@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
 from contactopt.distribution import (
+    MIN_FIT_CONTACTS,
     compare_models,
     fit_exponential_tail,
     fit_mueth,
@@ -249,3 +252,53 @@ def test_mueth_bootstrap_newton_matches_lbfgsb(monkeypatch):
     assert fast.params == slow.params
     for k in ("b", "beta"):
         assert fast.stderr[k] == pytest.approx(slow.stderr[k], rel=1e-3)
+
+
+# ------------------------------------------------------- degenerate samples
+def test_fits_on_few_contacts_warn_and_record_it():
+    x = sample_two_branch(0.0, 1.4, 110, seed=3)  # about 64 weak and 46 strong contacts
+    n_strong = int(np.sum(x >= 1 - 1e-9))
+    assert x.size - n_strong >= MIN_FIT_CONTACTS > n_strong
+    with pytest.warns(UserWarning, match=rf"exponential_tail fit: {int(np.sum(x > 1))} contacts with N/<N> > 1 "
+                                         rf"\(fewer than {MIN_FIT_CONTACTS}\)"):
+        tail = fit_exponential_tail(x, n_boot=20)
+    assert tail.defined and len(tail.warnings) == 1 and "1/sqrt(n)" in tail.warnings[0]
+    assert tail.as_dict()["warnings"] == tail.warnings and "warnings=[" in repr(tail)
+    with pytest.warns(UserWarning, match=rf"two_branch fit: {n_strong} strong contacts"):
+        joint = fit_two_branch(x, n_boot=20)
+    assert len(joint.warnings) == 1  # the weak branch alone would not warn
+    with pytest.warns(UserWarning, match="power_law fit: .* contacts with 0.001 <= N/<N> < 1"):
+        fit_power_law(x[::2], n_boot=0)  # about 32 weak contacts
+    # enough contacts: no warning at all
+    big = sample_two_branch(0.0, 1.4, 2000, seed=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fits = [fit_exponential_tail(big, n_boot=0), fit_power_law(big, n_boot=0), fit_mueth(big, n_boot=0),
+                fit_two_branch(big, n_boot=0)]
+    assert all(f.defined and f.warnings == [] for f in fits)
+
+
+def test_sample_without_a_force_network_warns_in_every_fit():
+    # 60 disks each pinched between a floor and a lid, no two touching: 120 wall forces, no network
+    from contactopt.bodies import Wall
+    from contactopt.network import ContactNetwork
+
+    n = 60
+    pos = np.column_stack([3.0 * np.arange(n), np.ones(n)])
+    walls = [Wall([0, 0], [0, 1], name="floor"), Wall([0, 2], [0, -1], name="lid")]
+    pairs = [[n, k] for k in range(n)] + [[n + 1, k] for k in range(n)]
+    rn = np.random.default_rng(0).exponential(1.0, n)
+    net = ContactNetwork(pos, np.ones(n), pairs, boundaries=walls, forces=np.r_[rn, rn][:, None])
+    smp = force_sample(net)
+    assert smp.n == 2 * n and smp.z_force_carrying == 0.0
+    assert len(smp.warnings) == 1 and "no load-bearing network: 0 force-carrying particle-particle" in smp.warnings[0]
+    assert smp.as_dict()["warnings"] == list(smp.warnings)
+    for fit in (fit_exponential_tail, fit_power_law, fit_mueth, fit_two_branch):
+        with pytest.warns(UserWarning) as caught:
+            res = fit(smp, n_boot=0)
+        assert res.warnings[0] == smp.warnings[0]
+        assert [str(w.message) for w in caught] == [f"{res.model} fit: {w}" for w in res.warnings]
+    # a plain array carries no network: only the count rule applies
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert fit_mueth(smp.x, n_boot=0).warnings == []

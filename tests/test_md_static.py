@@ -1,16 +1,19 @@
 """Packings relaxed to rest: exported forces are in equilibrium; comparison with minimum-compliance forces."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import contactopt
 from contactopt.assembly import body_residuals, dof_map, equilibrium_matrix
+from contactopt.distribution import fit_exponential_tail, force_sample
 from contactopt.md.contact_law import ContactLaw
 from contactopt.md.export import to_network
 from contactopt.md.protocols import BiaxialCompression, UniaxialCompression, generate
 from contactopt.md.simulation import new_state, run
+from contactopt.structure import coordination, force_carrying
 
 
 @pytest.fixture(scope="module")
@@ -53,6 +56,43 @@ def test_uniaxial_cylinder_reaches_rest():
     assert np.max(np.abs(body_residuals(net, net.forces))) / mean_n < 5e-3
     lid = net.boundaries[1]
     assert lid.dofs[2] == "loaded" and lid.load[2] < 0
+
+
+def test_uniaxial_width_scales_as_cube_root_of_n():
+    assert UniaxialCompression().width() == 20.0  # 20 mean diameters at the paper's n = 4000
+    assert UniaxialCompression(n=100).width() == pytest.approx(20.0 * (100 / 4000) ** (1 / 3))
+    # the command line builds its protocol by replace(): the width follows the new n
+    assert replace(UniaxialCompression(), n=500).width() == pytest.approx(10.0)
+    assert UniaxialCompression(n=100, width_diameters=4.0).width() == 4.0
+
+
+def test_uniaxial_small_n_is_several_layers_deep():
+    res = generate(UniaxialCompression(n=100, inertial=0.05, ke_tol=1e-4, force_tol=1e-2), seed=0, progress_every=0)
+    assert res.status == "static", res.check.describe()
+    assert res.warnings == [] and res.check.warning == ""
+    net = res.network
+    assert net.meta["cylinder_width_diameters"] == pytest.approx(5.85, abs=0.01)
+    d = 2.0 * float(net.radii.mean())
+    assert np.ptp(net.positions[:, 2]) > 2.5 * d  # centres span more than 2.5 diameters: 3 layers or more
+    z = coordination(net, force_carrying(net))
+    assert z["z"] > 2.5 and z["n_contacts_pp"] > z["n_contacts_wall"]
+
+
+def test_sub_monolayer_is_static_with_a_warning():
+    # the old default: 30 spheres in a cylinder 20 diameters wide make no force network
+    with pytest.warns(UserWarning, match="static state: no force network: 0 particle-particle contact"):
+        res = generate(UniaxialCompression(n=30, width_diameters=20.0, inertial=0.1), seed=0, progress_every=0)
+    assert res.status == "static" and res.check.met
+    assert res.check.n_contacts == 0 and res.check.n_wall_contacts > 0 and res.check.z == 0.0
+    assert len(res.warnings) == 1 and "WARNING: no force network" in res.check.describe()
+    assert "WARNING: no force network" in res.network.meta["static_check"]
+    # the statistics of its forces say so too
+    smp = force_sample(res.network)
+    assert smp.z_force_carrying == 0.0 and "no load-bearing network" in smp.warnings[0]
+    with pytest.warns(UserWarning) as caught:
+        tail = fit_exponential_tail(smp, n_boot=10)
+    assert [str(w.message) for w in caught] == [f"exponential_tail fit: {w}" for w in tail.warnings]
+    assert "no load-bearing network" in tail.warnings[0] and "(fewer than 50)" in tail.warnings[1]
 
 
 def triangular_lattice(n_side: int, strain: tuple[float, float]):

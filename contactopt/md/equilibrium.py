@@ -20,6 +20,15 @@ Two measures, both dimensionless:
 The state counts as static when ``ke_ratio <= ke_tol`` and
 ``residual <= force_tol``; :class:`StaticCheck` says which of the two held.
 Defaults (``STATIC_KE_TOL``, ``STATIC_FORCE_TOL``) are pinned here.
+
+A state can meet both and still be no packing: spheres pinched between two
+walls with no contact between them (a sub-monolayer) are at rest and
+balanced. :class:`StaticCheck` counts the touching contacts, and its
+``warning`` (repeated by :meth:`StaticCheck.describe`) says so when there are
+fewer than :data:`contactopt.distribution.MIN_NETWORK_Z` = 1 touching
+particle--particle contacts per particle (``z = 2 n_pp / n``): the forces are
+then wall reactions, not a force network. Without any touching contact the
+ratios are undefined (``inf``) and the rule is not met.
 """
 
 from __future__ import annotations
@@ -29,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..distribution import MIN_NETWORK_Z
 from .forces import elastic_energy
 from .state import WALL_KINDS, MDState
 
@@ -52,6 +62,10 @@ class StaticCheck:
     ke_met, force_met : bool
         Whether each criterion held.
     ke_tol, force_tol : float
+    n_contacts, n_wall_contacts : int
+        Touching particle--particle and particle--wall contacts.
+    z : float
+        ``2 n_contacts / n``, touching particle--particle contacts per particle.
     """
 
     ke_ratio: float
@@ -61,17 +75,32 @@ class StaticCheck:
     force_met: bool
     ke_tol: float
     force_tol: float
+    n_contacts: int
+    n_wall_contacts: int
+    z: float
 
     @property
     def met(self) -> bool:
         """Both criteria held."""
         return self.ke_met and self.force_met
 
+    @property
+    def warning(self) -> str:
+        """Why a state that meets the rule is still no packing (module docstring); empty if none."""
+        if self.n_contacts + self.n_wall_contacts == 0:
+            return "no touching contact: nothing carries a force"
+        if self.z < MIN_NETWORK_Z:
+            return (f"no force network: {self.n_contacts} particle-particle contact(s), z = {self.z:.3g} < "
+                    f"{MIN_NETWORK_Z:g} per particle ({self.n_wall_contacts} wall contacts); too few particles "
+                    "for the container?")
+        return ""
+
     def describe(self) -> str:
-        """One line naming the values, the thresholds and which were met."""
-        return (f"E_k/E_el = {self.ke_ratio:.3g} ({'met' if self.ke_met else 'not met'}, tol {self.ke_tol:g}); "
+        """One line naming the values, the thresholds and which were met, and the warning if any."""
+        line = (f"E_k/E_el = {self.ke_ratio:.3g} ({'met' if self.ke_met else 'not met'}, tol {self.ke_tol:g}); "
                 f"max residual/<N> = {self.residual:.3g} ({'met' if self.force_met else 'not met'}, "
-                f"tol {self.force_tol:g})")
+                f"tol {self.force_tol:g}); z = {self.z:.3g}")
+        return f"{line}; WARNING: {self.warning}" if self.warning else line
 
 
 def _without_axial_rotation(state: MDState, held: NDArray[np.bool_]) -> tuple[NDArray[np.float64],
@@ -107,5 +136,6 @@ def static_check(state: MDState, ke_tol: float = STATIC_KE_TOL, force_tol: float
     if np.any(ld):
         worst = max(worst, float(np.max(np.abs(state.wall_load[ld] + state.wall_force[ld]))))
     residual = worst / mean_n if mean_n > 0 else np.inf
+    n_pp, n_w = int(np.count_nonzero(state.overlap > 0)), int(np.count_nonzero(state.wall_overlap > 0))
     return StaticCheck(float(ke_ratio), float(residual), mean_n, bool(ke_ratio <= ke_tol),
-                       bool(residual <= force_tol), ke_tol, force_tol)
+                       bool(residual <= force_tol), ke_tol, force_tol, n_pp, n_w, 2.0 * n_pp / max(state.n, 1))

@@ -31,6 +31,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 
@@ -71,6 +72,11 @@ HALTED_SPEED = 0.1
 """... and while the top wall advances at less than this fraction of the compression speed."""
 STATIC_CHECK_EVERY = 200
 """Steps between two evaluations of the stopping rule."""
+UNIAXIAL_WIDTH_DIAMETERS = 20.0
+"""Cylinder diameter of :class:`UniaxialCompression` at ``UNIAXIAL_REFERENCE_N``, in mean particle diameters."""
+UNIAXIAL_REFERENCE_N = 4000
+"""The paper's number of spheres, at which the cylinder is ``UNIAXIAL_WIDTH_DIAMETERS`` wide; the
+width scales as ``n^(1/3)`` (docs/design.md section 6)."""
 
 
 @dataclass(frozen=True)
@@ -99,6 +105,10 @@ class ProtocolResult:
     check : StaticCheck
     records : list of ContactNetwork
         Networks recorded along the way (shear protocols; ``record_every``).
+    warnings : list of str
+        Why the result may not be the packing asked for, e.g. a ``"static"``
+        state without a force network (:attr:`StaticCheck.warning`); each was
+        also emitted as a :class:`UserWarning`.
     """
 
     network: ContactNetwork
@@ -106,6 +116,7 @@ class ProtocolResult:
     status: str
     check: StaticCheck
     records: list[ContactNetwork] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
 
 def _lattice(n: int, d: int, pitch: float, shape: Sequence[int], inside: Callable[[np.ndarray], np.ndarray] | None,
@@ -222,8 +233,13 @@ class UniaxialCompression:
     """3D uniaxial compression in a cylinder (paper Figs. 3-5).
 
     4000 spheres, mu = 0.4 (or 0.1), constant load on the upper lid (paper).
-    Pinned here (docs/design.md section 6): cylinder 20 mean diameters wide, e_n =
-    0.2, wall friction 0, no gravity; radii uniform in [3.7, 7.5] mm as in 2D;
+    Pinned here (docs/design.md section 6): the cylinder is
+    ``UNIAXIAL_WIDTH_DIAMETERS`` = 20 mean diameters wide at ``n = 4000``
+    (``UNIAXIAL_REFERENCE_N``) and ``20 (n / 4000)^(1/3)`` wide for other ``n``
+    (:meth:`width`), so that every ``n`` fills the same shape, a packing
+    about half as high as it is wide (5.8 diameters and some 3 layers for
+    ``n = 100``), instead of a sub-monolayer; ``width_diameters`` overrides
+    the rule. e_n = 0.2, wall friction 0, no gravity; radii uniform in [3.7, 7.5] mm as in 2D;
     pressure on the lid 1e4 Pa, density 2600 kg/m^3, linear law with
     ``k_n = kappa p d``; bottom ``z-`` fixed, lid ``z+`` loaded by ``p pi R_c^2``
     and approaching at most at the speed of inertial number ``inertial``; one
@@ -239,7 +255,7 @@ class UniaxialCompression:
     e_n: float = 0.2
     normal: str = "linear"
     pressure: float = 1.0e4
-    width_diameters: float = 20.0
+    width_diameters: float | None = None
     stiffness_level: float = STIFFNESS_LEVEL
     inertial: float = COMPRESSION_INERTIAL
     ke_tol: float = STATIC_KE_TOL
@@ -253,11 +269,18 @@ class UniaxialCompression:
         return (ContactLaw(self.normal, k_n, self.e_n, self.mu),
                 ContactLaw(self.normal, k_n, self.e_n, self.mu_pw, tangential="spring" if self.mu_pw else "none"))
 
+    def width(self) -> float:
+        """Cylinder diameter in mean particle diameters: ``width_diameters`` if
+        given, else ``UNIAXIAL_WIDTH_DIAMETERS (n / UNIAXIAL_REFERENCE_N)^(1/3)``."""
+        if self.width_diameters is not None:
+            return float(self.width_diameters)
+        return UNIAXIAL_WIDTH_DIAMETERS * (self.n / UNIAXIAL_REFERENCE_N) ** (1.0 / 3.0)
+
     def initial_state(self, seed: int, kernel: str = "auto", integrator: str = "verlet") -> MDState:
         rng = np.random.default_rng(seed)
         radii = rng.uniform(self.r_min, self.r_max, self.n)
         d = _mean_diameter(self.r_min, self.r_max)
-        rc = 0.5 * self.width_diameters * d
+        rc = 0.5 * self.width() * d
         pitch = 2.0 * self.r_max * (1.0 + LATTICE_GAP)
         m = int(math.ceil(2 * rc / pitch)) + 1
         reach = rc - self.r_max * (1.0 + LATTICE_GAP)
@@ -283,7 +306,8 @@ class UniaxialCompression:
         return new_state(x, radii, law_pp=law_pp, law_pw=law_pw, density=self.density,
                          box=((-rc, -rc, 0.0), (rc, rc, h0)), walls=walls,
                          cylinder=CylinderWall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), rc), kernel=kernel,
-                         integrator=integrator, meta={"protocol": "uniaxial", "params": asdict(self), "seed": seed})
+                         integrator=integrator, meta={"protocol": "uniaxial", "params": asdict(self), "seed": seed,
+                                                      "cylinder_width_diameters": self.width()})
 
     def phases(self) -> list[_Phase]:
         return [_Phase("settle", self.max_steps, lambda s: None,
@@ -524,6 +548,12 @@ def generate(
     OptionError
         On ``resume`` without a checkpoint, or with a checkpoint written by
         a protocol with other parameters.
+
+    Warns
+    -----
+    UserWarning
+        When the final state has no force network (:attr:`StaticCheck.warning`),
+        also kept in ``ProtocolResult.warnings`` and in ``describe()`` of the check.
     """
     from .state import save_checkpoint
 
@@ -591,4 +621,7 @@ def generate(
     if isinstance(protocol, (BiaxialShear, SimpleShear)):
         status = "sheared"
     net.meta["static_check"] = check.describe()
-    return ProtocolResult(net, state, status, check, records)
+    notes = [f"{status} state: {check.warning}"] if check.warning else []
+    for note in notes:
+        warnings.warn(f"generate: {note}", UserWarning, stacklevel=2)
+    return ProtocolResult(net, state, status, check, records, notes)
