@@ -10,7 +10,11 @@ the only module that imports matplotlib.
 Line widths of force pictures are in points and proportional to ``N``: the
 largest force is drawn ``width`` mean particle diameters thick (measured in
 the axes after its aspect is fixed), so the picture reads the same at any
-figure size.
+figure size. A key beside the picture shows the widths of ``⟨N⟩`` and of the
+largest force with their values in the network's force unit
+(:attr:`contactopt.ContactNetwork.force_unit`: N, or N/m for the per-unit-
+thickness forces of LMGC90 2D); lengths are in m. Figures write the mean as
+``⟨N⟩``; plain text (docstrings, messages) as ``<N>``.
 
 References
 ----------
@@ -28,6 +32,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.collections import EllipseCollection, LineCollection
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 from numpy.typing import ArrayLike, NDArray
 
@@ -119,6 +124,17 @@ def _wall_segment(wall: Wall, pts: NDArray[np.float64], rad: NDArray[np.float64]
     return np.array([p2 + lo * t2, p2 + hi * t2])
 
 
+def _force_key(ax: Axes, N: NDArray[np.float64], points_per_force: float, unit: str, color: Any) -> None:
+    """Legend beside the axes: the line widths of ``⟨N⟩`` and of the largest force, with their values."""
+    mean, top = float(N.mean()), float(N.max())
+    handles = [Line2D([], [], color=color, lw=mean * points_per_force, solid_capstyle="butt",
+                      label=f"⟨N⟩ = {mean:.3g} {unit}"),
+               Line2D([], [], color=color, lw=top * points_per_force, solid_capstyle="butt",
+                      label=f"max N = {top:.3g} {unit}")]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0.0,
+              handlelength=2.5, title="line width ∝ N", title_fontsize=8)
+
+
 def _finish_map(ax: Axes, pts: NDArray[np.float64], rad: NDArray[np.float64], extra: NDArray[np.float64]) -> None:
     allp = np.vstack([pts - rad[:, None], pts + rad[:, None], extra.reshape(-1, 2)])
     lo, hi = allp.min(axis=0), allp.max(axis=0)
@@ -143,9 +159,11 @@ def plot_force_chains(
 
     Each force-carrying contact is a segment between the centres of its two
     particles (or from the centre to the contact point on a wall), as thick as
-    its normal force: the largest force is ``width`` mean diameters thick. In
-    a periodic cell (drawn dashed) a contact across the boundary is drawn from
-    both ends towards the images, clipped to the cell.
+    its normal force: the largest force is ``width`` mean diameters thick; a
+    key beside the axes gives the widths of ``⟨N⟩`` and of the largest force
+    in :attr:`ContactNetwork.force_unit`. In a periodic cell (drawn dashed) a
+    contact across the boundary is drawn from both ends towards the images,
+    clipped to the cell.
 
     Parameters
     ----------
@@ -210,10 +228,12 @@ def plot_force_chains(
         chains.set_clip_path(cell_patch)
     if wall_segs:
         ax.add_collection(LineCollection(wall_segs, linewidths=2.0, colors="0.4"))
+    _force_key(ax, N, scale, network.force_unit, color)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title if title is not None else
-                 f"normal forces ({smp.n} contacts, line width ∝ N, max {N.max():.3g} N)", fontsize=10)
+                 f"normal forces ({smp.n} contacts, line width ∝ N, max {N.max():.3g} {network.force_unit})",
+                 fontsize=10)
     return ax
 
 
@@ -228,7 +248,8 @@ def plot_force_layer(
     floor: float = FORCE_FLOOR,
     title: str | None = None,
 ) -> Axes:
-    """Forces in a thin layer of a 3D packing, projected, grey level by depth (Fig. 4).
+    """Forces in a thin layer of a 3D packing, projected, grey level by depth (Fig. 4), with a key of the
+    line widths in the network's force unit.
 
     The layer is ``|x_axis - centre| <= thickness / 2`` (default: the median
     centre and 3 mean diameters). Contacts between two particles of the layer,
@@ -293,6 +314,7 @@ def plot_force_layer(
         g = grey(seg_depth[order])
         ax.add_collection(LineCollection(list(seg[order]), linewidths=N[order] * scale,
                                          colors=np.column_stack([g, g, g]), capstyle="round"))
+        _force_key(ax, N, scale, network.force_unit, "k")
     gp = grey(network.positions[inside, axis])
     ax.scatter(pts[:, 0], pts[:, 1], s=4.0, c=np.column_stack([gp, gp, gp]), zorder=3, linewidths=0)
     if wall_segs:
@@ -331,6 +353,8 @@ def plot_distribution(
     Parameters
     ----------
     samples : mapping label -> ForceSample or array of N/<N>, or one of them
+        The legend gives each sample's size and, for a ForceSample, its
+        ``⟨N⟩`` in its network's force unit.
     ax : Axes, optional
     scale : {"linlog", "loglog"}
         ``"linlog"``: linear bins, logarithmic P; ``"loglog"``: logarithmic bins
@@ -360,9 +384,9 @@ def plot_distribution(
         ok = h.counts > 0
         dens, err = h.density[ok], h.density_err[ok]
         # on a log axis a lower error bar reaching zero would run off the plot: cap it at 90 %
+        about = f"n={x.size}" + (f", ⟨N⟩ = {s.mean_force:.4g} {s.force_unit}" if isinstance(s, ForceSample) else "")
         ax.errorbar(h.centres[ok], dens, yerr=[np.minimum(err, 0.9 * dens), err], fmt=markers[k % len(markers)],
-                    ms=4, capsize=2, lw=0.8, color=colours[label],
-                    label=f"{label} (n={x.size})" if label else f"n={x.size}")
+                    ms=4, capsize=2, lw=0.8, color=colours[label], label=f"{label} ({about})" if label else about)
         xmax = max(xmax, float(h.edges[1:][ok].max()))
         xmin = min(xmin, float(h.edges[:-1][ok].min()))
         ymin = min(ymin, float(dens.min()))

@@ -134,3 +134,37 @@ def test_periodic_contacts_drawn_at_both_ends(tmp_path):
     assert len(chains.get_segments()) == net.n_contacts + across
     assert chains.get_clip_box() is not None  # a Rectangle clip becomes a clip box in matplotlib
     assert png_size(save_figure(ax, tmp_path / "periodic.png", dpi=40)) == (256, 192)
+
+
+def test_lmgc90_figures_label_forces_per_unit_thickness(tmp_path):
+    import contactopt
+
+    net = contactopt.read(Path(__file__).parent / "data" / "lmgc90_2d_N1000")
+    assert net.force_unit == "N/m"
+    ax = plot_force_chains(net)
+    key = [t.get_text() for t in ax.get_legend().get_texts()]
+    smp = force_sample(net)
+    assert key == [f"⟨N⟩ = {smp.mean_force:.3g} N/m", f"max N = {net.normal_forces.max():.3g} N/m"]
+    assert ax.get_title().endswith(" N/m)")
+    # the key's line widths are those of the picture at <N> and at the largest force
+    widths = np.asarray(ax.collections[0].get_linewidths())
+    handles = ax.get_legend().legend_handles
+    assert handles[1].get_linewidth() == pytest.approx(widths.max())
+    assert handles[0].get_linewidth() == pytest.approx(widths.max() * smp.mean_force / net.normal_forces.max())
+    legend = plot_distribution({"LMGC90": smp}).get_legend().get_texts()[0].get_text()
+    assert legend == f"LMGC90 (n={smp.n}, ⟨N⟩ = {smp.mean_force:.4g} N/m)"
+    assert png_size(save_figure(ax, tmp_path / "lmgc90.png", dpi=100)) == (640, 480)
+    # a network that says nothing about its unit is in N
+    plain = random_network(n=16, seed=1)
+    plain = plain.with_forces(np.ones((plain.n_contacts, 1)))
+    assert [t.get_text() for t in plot_force_chains(plain).get_legend().get_texts()] == ["⟨N⟩ = 1 N", "max N = 1 N"]
+
+
+def test_3d_layer_key_in_newton(tmp_path):
+    import contactopt
+
+    net = contactopt.read(Path(__file__).parent / "data" / "yade_3d_N500")
+    assert net.force_unit == "N"
+    ax = plot_force_layer(net)
+    key = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert len(key) == 2 and all(k.endswith(" N") for k in key) and key[0].startswith("⟨N⟩ = ")
