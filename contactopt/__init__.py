@@ -11,7 +11,6 @@ from . import library
 from .assembly import (
     DofMap,
     body_residuals,
-    cell_stress,
     delassus,
     dof_map,
     equilibrium_matrix,
@@ -25,9 +24,6 @@ from .distribution import (
     FitResult,
     ForceSample,
     compare_models,
-    eq5_beta,
-    eq9_closed_form,
-    eq9_general,
     fit_exponential_tail,
     fit_mueth,
     fit_power_law,
@@ -35,6 +31,9 @@ from .distribution import (
     force_sample,
     histogram,
     strong_network,
+    two_branch_pressure_share,
+    two_branch_unit_mean_beta,
+    two_branch_weak_moment,
     weak_strong,
 )
 from .errors import ContactoptError, FormatError, NetworkError, OptionError
@@ -46,7 +45,14 @@ from .static import Mechanism, StaticProblem, StaticResult, Status, solve_static
 from .static.bounds import ForceBounds, force_bounds
 from .static.ensemble import Ensemble, sample_forces
 from .static.nullspace import SelfStress, self_stress
-from .stress import StressState, eq8_check, fabric_split, shear_contribution, stress_state, stress_tensor
+from .stress import (
+    StressState,
+    fabric_split,
+    pressure_from_mean_force,
+    shear_contribution,
+    stress_state,
+    stress_tensor,
+)
 from .structure import (
     Structure,
     coordination,
@@ -66,7 +72,7 @@ __all__ = [
     "ContactNetwork", "PeriodicCell", "Wall", "Cylinder", "detect_contacts", "detect_pairs", "local_basis",
     # assembly
     "equilibrium_matrix", "load_vector", "mass_vector", "delassus", "dof_map", "DofMap",
-    "relative_velocity", "body_residuals", "cell_stress",
+    "relative_velocity", "body_residuals",
     # counting
     "structure", "Structure", "numerical_rank", "rattlers", "coordination", "force_carrying",
     "geometric_contacts", "self_stress_basis",
@@ -77,8 +83,9 @@ __all__ = [
     "read", "write", "to_networkx", "from_networkx", "static_imbalance", "nearest_admissible",
     # statistics
     "force_sample", "ForceSample", "histogram", "FitResult", "fit_exponential_tail", "fit_power_law",
-    "fit_mueth", "fit_two_branch", "compare_models", "weak_strong", "strong_network", "eq5_beta",
-    "eq9_closed_form", "eq9_general", "stress_tensor", "stress_state", "StressState", "eq8_check",
+    "fit_mueth", "fit_two_branch", "compare_models", "weak_strong", "strong_network",
+    "two_branch_unit_mean_beta", "two_branch_weak_moment", "two_branch_pressure_share", "stress_tensor",
+    "stress_state", "StressState", "pressure_from_mean_force",
     "shear_contribution", "fabric_split",
     # errors
     "ContactoptError", "NetworkError", "FormatError", "OptionError",

@@ -25,6 +25,19 @@ Definitions (used by :mod:`contactopt.stress`, :mod:`contactopt.plotting` and
   uncertainty of ``<N>`` is included; the 2.5--97.5 % percentile interval is
   reported too. A fit that is undefined for the data (e.g. no contact above
   the mean) returns NaN values, ``defined=False`` and a message.
+* **Degenerate samples.** A fit warns (a :class:`UserWarning`, also kept in
+  ``FitResult.warnings``) when it rests on fewer than
+  :data:`MIN_FIT_CONTACTS` = 50 contacts in its range (for the two-branch
+  form: on either branch): the relative standard error of a
+  maximum-likelihood exponent is about ``1/sqrt(n)`` (exactly so for the
+  tail's ``beta = 1/mean(x - 1)``), 14 % at 50 contacts, as large as the
+  differences the paper discusses (beta 1.4 against 1.0-1.2), and a
+  bootstrap of so few contacts underestimates it. It also warns when the
+  sample comes from a network with no load-bearing structure: fewer than
+  :data:`MIN_NETWORK_Z` = 1 force-carrying particle--particle contact per
+  particle (``z = 2 n_pp / n_particles``), e.g. a sub-monolayer pinched
+  between two walls, whose forces are wall reactions, not a force network
+  (:attr:`ForceSample.warnings`).
 
 Models (x = N/<N>)
 ------------------
@@ -47,8 +60,10 @@ The weak share of the pressure for Eq. 3 is
     \\frac{p_w}{p} = \\frac{\\int_0^1 x P\\,dx}{\\int_0^\\infty x P\\,dx}
     = \\frac{1}{1 + (2-\\alpha)(1+\\beta)/\\beta^2},
 
-which on the curve of Eq. 5 equals the paper's Eq. 9,
-``1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)`` (docs/design.md section 6).
+(:func:`two_branch_pressure_share`), which on the curve of Eq. 5
+(:func:`two_branch_unit_mean_beta`) equals the paper's Eq. 9,
+``1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)`` (:func:`two_branch_weak_moment`;
+docs/design.md section 6).
 
 Model comparison: Akaike's criterion ``AIC = 2 k - 2 ln L`` (k free
 parameters) of the unbinned likelihood on the same contacts (``x >= x_min``)
@@ -63,6 +78,7 @@ Mueth, Jaeger & Nagel, Phys. Rev. E 57, 3164 (1998), doi:10.1103/PhysRevE.57.316
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -97,12 +113,13 @@ __all__ = [
     "two_branch_k",
     "two_branch_pdf",
     "mueth_pdf",
-    "eq5_beta",
-    "eq9_closed_form",
-    "eq9_general",
-    "pressure_share",
+    "two_branch_unit_mean_beta",
+    "two_branch_weak_moment",
+    "two_branch_pressure_share",
     "TIE_TOL",
     "X_MIN",
+    "MIN_FIT_CONTACTS",
+    "MIN_NETWORK_Z",
 ]
 
 TIE_TOL = 1e-9
@@ -112,6 +129,12 @@ X_MIN = 1e-3
 the mean to be set by the numerical precision (Sec. III)."""
 N_BOOT = 200
 """Default number of bootstrap resamples."""
+MIN_FIT_CONTACTS = 50
+"""Fits on fewer contacts in their range warn (module docstring: the exponent's
+relative standard error ``1/sqrt(n)`` exceeds 14 %)."""
+MIN_NETWORK_Z = 1.0
+"""Samples of networks with fewer force-carrying particle--particle contacts per
+particle (``2 n_pp / n_particles``) warn: the forces form no network."""
 
 
 # ----------------------------------------------------------------- sample
@@ -140,6 +163,15 @@ class ForceSample:
     floor : float
         The relative floor used.
     exclude_walls : bool
+    z_force_carrying : float
+        Force-carrying particle--particle contacts per particle of the
+        network, ``2 n_pp / n_particles`` (all of the network's contacts,
+        whatever ``exclude_walls``).
+    force_unit : str
+        Unit of ``mean_force`` (:attr:`ContactNetwork.force_unit`).
+    warnings : tuple of str
+        Why statistics of this sample may mislead (module docstring); every
+        fit on the sample repeats them.
     """
 
     x: NDArray[np.float64]
@@ -151,6 +183,9 @@ class ForceSample:
     n_negative: int
     floor: float
     exclude_walls: bool
+    z_force_carrying: float = float("nan")
+    force_unit: str = "N"
+    warnings: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
@@ -161,6 +196,7 @@ class ForceSample:
             "n_used": self.n, "mean_force": self.mean_force, "n_contacts": self.n_contacts,
             "n_wall_excluded": self.n_wall_excluded, "n_below_floor": self.n_below_floor,
             "n_negative": self.n_negative, "floor": self.floor, "exclude_walls": self.exclude_walls,
+            "z_force_carrying": self.z_force_carrying, "force_unit": self.force_unit, "warnings": list(self.warnings),
         }
 
 
@@ -202,6 +238,13 @@ def force_sample(
         )
     idx = np.flatnonzero(use)
     mean = float(rr[idx].mean())
+    n_pp = int(np.sum(carrying & ~network.is_wall_contact))
+    z = 2.0 * n_pp / max(network.n_particles, 1)
+    notes: tuple[str, ...] = ()
+    if z < MIN_NETWORK_Z:
+        notes = (f"no load-bearing network: {n_pp} force-carrying particle-particle contact(s) for "
+                 f"{network.n_particles} particles (z = {z:.3g} < {MIN_NETWORK_Z:g}); the forces are mostly "
+                 f"wall reactions ({int(np.sum(carrying & network.is_wall_contact))} wall contacts carry force)",)
     return ForceSample(
         x=rr[idx] / mean,
         contacts=idx,
@@ -212,6 +255,9 @@ def force_sample(
         n_negative=int(np.sum(considered & (rr < 0))),
         floor=float(floor),
         exclude_walls=exclude_walls,
+        z_force_carrying=z,
+        force_unit=network.force_unit,
+        warnings=notes,
     )
 
 
@@ -349,41 +395,45 @@ def mueth_pdf(x: ArrayLike, a: float, b: float, beta: float) -> NDArray[np.float
     return a * (1.0 - b * np.exp(-xs * xs)) * np.exp(-beta * xs)
 
 
-def eq5_beta(alpha: float) -> float:
-    """The beta of Eq. 5, ``sqrt((1 - alpha)(2 - alpha))`` (mean force 1); NaN if alpha >= 1.
+def two_branch_unit_mean_beta(alpha: float) -> float:
+    """The tail exponent that gives Eq. 3 (normalised by Eq. 4) unit mean: Eq. 5, ``beta^2 = (1 - alpha)(2 - alpha)``.
+
+    Returns ``sqrt((1 - alpha)(2 - alpha))``; NaN if alpha >= 1.
 
     Examples
     --------
-    >>> round(eq5_beta(0.0), 4), round(eq5_beta(0.3), 3)
+    >>> round(two_branch_unit_mean_beta(0.0), 4), round(two_branch_unit_mean_beta(0.3), 3)
     (1.4142, 1.091)
     """
     return float(np.sqrt((1 - alpha) * (2 - alpha))) if alpha < 1 else float("nan")
 
 
-def eq9_closed_form(alpha: float, beta: float) -> float:
-    """Paper's Eq. 9, ``p_w/p = 1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)``; exact only on Eq. 5."""
+def two_branch_weak_moment(alpha: float, beta: float) -> float:
+    """First moment of the weak branch of Eq. 3 normalised by Eq. 4, ``int_0^1 x P(x) dx = k / (2 - alpha)``.
+
+    This is the paper's Eq. 9, ``p_w/p = 1 / ((2-alpha)/(1-alpha) + (2-alpha)/beta)``, which
+    equals ``p_w/p`` only when the mean of P is 1, i.e. on the curve of Eq. 5
+    (:func:`two_branch_unit_mean_beta`); elsewhere use :func:`two_branch_pressure_share`.
+    NaN if alpha >= 1 or beta <= 0.
+
+    Examples
+    --------
+    >>> b = two_branch_unit_mean_beta(0.3)
+    >>> abs(two_branch_weak_moment(0.3, b) - two_branch_pressure_share(0.3, b)) < 1e-12
+    True
+    """
     if alpha >= 1 or beta <= 0:
         return float("nan")
     return 1.0 / ((2 - alpha) / (1 - alpha) + (2 - alpha) / beta)
 
 
-def eq9_general(alpha: float, beta: float) -> float:
-    """``p_w/p = 1 / (1 + (2-alpha)(1+beta)/beta^2)`` for Eq. 3 with any alpha < 2, beta > 0.
+def two_branch_pressure_share(alpha: float, beta: float, xi: float = 1.0) -> float:
+    """Share of ``int x P dx`` carried by ``x < xi`` for Eq. 3 (closed form), any alpha < 2, beta > 0.
 
-    Examples
-    --------
-    >>> round(eq9_general(0.0, 1.4), 3)   # the paper's p_w ~ 0.29 p
-    0.29
-    >>> abs(eq9_general(0.3, eq5_beta(0.3)) - eq9_closed_form(0.3, eq5_beta(0.3))) < 1e-12
-    True
-    """
-    if alpha >= 2 or beta <= 0:
-        return float("nan")
-    return 1.0 / (1.0 + (2 - alpha) * (1 + beta) / beta**2)
-
-
-def pressure_share(alpha: float, beta: float, xi: float = 1.0) -> float:
-    """Share of ``int x P dx`` carried by ``x < xi`` for Eq. 3 (closed form).
+    At the default ``xi = 1`` this is the weak share of the pressure in general,
+    ``p_w/p = 1 / (1 + (2-alpha)(1+beta)/beta^2)`` (the general form of the
+    paper's Eq. 9, :func:`two_branch_weak_moment`, valid off the curve of Eq. 5).
+    NaN if alpha >= 2 or beta <= 0.
 
     Notes
     -----
@@ -396,7 +446,10 @@ def pressure_share(alpha: float, beta: float, xi: float = 1.0) -> float:
         \\begin{cases} \\xi^{2-\\alpha}/(2-\\alpha) & \\xi \\le 1 \\\\
         W + S - e^{\\beta(1-\\xi)} (\\xi/\\beta + 1/\\beta^2) & \\xi > 1. \\end{cases}
 
-    At ``xi = 1`` it is :func:`eq9_general`.
+    Examples
+    --------
+    >>> round(two_branch_pressure_share(0.0, 1.4), 3)   # the paper's p_w ~ 0.29 p
+    0.29
     """
     if alpha >= 2 or beta <= 0:
         return float("nan")
@@ -438,6 +491,10 @@ class FitResult:
         Quantities computed from the parameters (e.g. Eq. 4's k, Eq. 5's check).
     derived_stderr : dict
         Their bootstrap standard deviations.
+    warnings : list of str
+        Why the fit may mislead: too few contacts in its range, or a sample
+        without a load-bearing network (module docstring); each was also
+        emitted as a :class:`UserWarning`.
     """
 
     model: str
@@ -455,6 +512,7 @@ class FitResult:
     message: str = ""
     derived: dict[str, float] = field(default_factory=dict)
     derived_stderr: dict[str, float] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     def __getitem__(self, key: str) -> float:
         return self.params[key]
@@ -483,7 +541,7 @@ class FitResult:
             "n_used": self.n_used, "n_boot": self.n_boot, "seed": self.seed,
             "log_likelihood": self.log_likelihood, "aic": self.aic, "n_params": self.n_params,
             "defined": self.defined, "message": self.message, "derived": self.derived,
-            "derived_stderr": self.derived_stderr,
+            "derived_stderr": self.derived_stderr, "warnings": list(self.warnings),
         }
 
 
@@ -547,6 +605,19 @@ def _check_x(x: ArrayLike | ForceSample) -> NDArray[np.float64]:
     return xs
 
 
+def _with_warnings(res: FitResult, x: ArrayLike | ForceSample, counts: dict[str, int]) -> FitResult:
+    """Record in ``res.warnings``, and emit as UserWarnings, why the fit may mislead (module docstring):
+    the sample's own warnings, and fewer than ``MIN_FIT_CONTACTS`` of any of ``counts`` (a defined fit)."""
+    notes = list(x.warnings) if isinstance(x, ForceSample) else []
+    if res.defined:
+        notes += [f"{n} {what} (fewer than {MIN_FIT_CONTACTS}): the exponent's relative error is about "
+                  f"1/sqrt(n) = {1 / np.sqrt(max(n, 1)):.0%}" for what, n in counts.items() if n < MIN_FIT_CONTACTS]
+    for note in notes:
+        warnings.warn(f"{res.model} fit: {note}", UserWarning, stacklevel=3)
+    res.warnings = notes
+    return res
+
+
 def _check_args(x_min: float, n_boot: int) -> None:
     if not (0 < x_min < 1):
         raise ContactoptError(f"fit: x_min must be in (0, 1), got {x_min}")
@@ -582,7 +653,8 @@ def fit_exponential_tail(
         return ({"beta": beta, "amplitude": float(t.size / v.size * beta * np.exp(beta * x0))},
                 t.size * (np.log(beta) - 1.0), int(t.size))
 
-    return _bootstrap("exponential_tail", xs, est, (x0, float("inf")), 1, n_boot, seed)
+    res = _bootstrap("exponential_tail", xs, est, (x0, float("inf")), 1, n_boot, seed)
+    return _with_warnings(res, x, {f"contacts with N/<N> > {x0:g}": res.n_used})
 
 
 def _log_w(alpha: float, lo: float, hi: float) -> float:
@@ -622,7 +694,8 @@ def fit_power_law(
         return ({"alpha": a, "amplitude": float(w.size / v.size / np.exp(_log_w(a, x_min, x_max)))},
                 -float(opt.fun), int(w.size))
 
-    return _bootstrap("power_law", xs, est, (x_min, x_max), 1, n_boot, seed)
+    res = _bootstrap("power_law", xs, est, (x_min, x_max), 1, n_boot, seed)
+    return _with_warnings(res, x, {f"contacts with {x_min:g} <= N/<N> < {x_max:g}": res.n_used})
 
 
 def _log_mueth_norm(b: float, beta: float, lo: float) -> float:
@@ -739,10 +812,10 @@ def fit_mueth(
     if res.defined and res.params["b"] > 1 - 1e-6:
         note = "b is at its bound 1 (f(0) = 0): the data fall towards N = 0 faster than Eq. 2 allows"
         res.message = f"{res.message}; {note}" if res.message else note
-    return res
+    return _with_warnings(res, x, {f"contacts with N/<N> >= {x_min:g}": res.n_used})
 
 
-def _eq5_derived(p: dict[str, float]) -> dict[str, float]:
+def _two_branch_derived(p: dict[str, float]) -> dict[str, float]:
     a, b = p["alpha"], p["beta"]
     lhs, rhs = b * b, (1 - a) * (2 - a)
     return {
@@ -750,7 +823,7 @@ def _eq5_derived(p: dict[str, float]) -> dict[str, float]:
         "eq5_beta_squared": lhs,
         "eq5_rhs": rhs,
         "eq5_relative_residual": (lhs - rhs) / rhs if rhs > 0 else float("nan"),
-        "eq5_beta": eq5_beta(a),
+        "eq5_beta": two_branch_unit_mean_beta(a),
     }
 
 
@@ -804,7 +877,11 @@ def fit_two_branch(
         k = n / v.size / (np.exp(_log_w(a, x_min, 1.0)) + 1.0 / b)
         return {"alpha": a, "beta": b, "k": float(k)}, -float(opt.fun), int(n)
 
-    return _bootstrap("two_branch", xs, est, (x_min, float("inf")), 2, n_boot, seed, derive=_eq5_derived)
+    res = _bootstrap("two_branch", xs, est, (x_min, float("inf")), 2, n_boot, seed, derive=_two_branch_derived)
+    in_range = xs[xs >= x_min]
+    n_weak = int(np.sum(in_range < 1 - TIE_TOL))
+    return _with_warnings(res, x, {f"weak contacts with {x_min:g} <= N/<N> < 1": n_weak,
+                                   "strong contacts with N/<N> >= 1": int(in_range.size - n_weak)})
 
 
 def fit_exponential(
@@ -823,7 +900,8 @@ def fit_exponential(
         amp = w.size / v.size / s * np.exp(x_min / s)
         return {"scale": s, "amplitude": float(amp)}, -w.size * (np.log(s) + 1.0), int(w.size)
 
-    return _bootstrap("exponential", xs, est, (x_min, float("inf")), 1, n_boot, seed)
+    res = _bootstrap("exponential", xs, est, (x_min, float("inf")), 1, n_boot, seed)
+    return _with_warnings(res, x, {f"contacts with N/<N> >= {x_min:g}": res.n_used})
 
 
 @dataclass
@@ -895,10 +973,10 @@ class WeakStrong:
         Measured ``sum_{weak} N / sum N`` (the ratio of Eq. 9's integrals on
         the data; the branch lengths enter in :mod:`contactopt.stress`).
     predicted_eq9 : float
-        Paper's Eq. 9 from the given alpha, beta (NaN without them, or xi != 1).
+        Paper's Eq. 9 (:func:`two_branch_weak_moment`) from the given alpha,
+        beta (NaN without them, or xi != 1).
     predicted_general : float
-        :func:`pressure_share` at xi from alpha, beta (equals
-        :func:`eq9_general` at xi = 1).
+        :func:`two_branch_pressure_share` at xi from alpha, beta.
     alpha, beta : float
         The exponents used for the predictions.
     message : str
@@ -949,8 +1027,8 @@ def weak_strong(
         msg = (msg + "; " if msg else "") + "no alpha/beta given (or their fits are undefined): no prediction"
         pred9 = pred = float("nan")
     else:
-        pred9 = eq9_closed_form(a, b) if xi == 1.0 else float("nan")
-        pred = pressure_share(a, b, xi)
+        pred9 = two_branch_weak_moment(a, b) if xi == 1.0 else float("nan")
+        pred = two_branch_pressure_share(a, b, xi)
     return WeakStrong(float(xi), n_w, int(xs.size - n_w), n_w / xs.size, share, pred9, pred, a, b, msg)
 
 

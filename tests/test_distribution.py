@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
 from contactopt.distribution import (
+    MIN_FIT_CONTACTS,
     compare_models,
-    eq5_beta,
-    eq9_closed_form,
-    eq9_general,
     fit_exponential_tail,
     fit_mueth,
     fit_power_law,
@@ -18,10 +18,12 @@ from contactopt.distribution import (
     force_sample,
     histogram,
     mueth_pdf,
-    pressure_share,
     strong_network,
     two_branch_k,
     two_branch_pdf,
+    two_branch_pressure_share,
+    two_branch_unit_mean_beta,
+    two_branch_weak_moment,
     weak_strong,
 )
 from contactopt.errors import ContactoptError
@@ -59,7 +61,7 @@ def test_uniform_plus_exponential_gives_back_beta():
 
 
 def test_eq3_form_alpha_03_gives_back_alpha_and_eq5():
-    beta = eq5_beta(0.3)
+    beta = two_branch_unit_mean_beta(0.3)
     assert beta == pytest.approx(1.091, abs=5e-4)
     x = sample_two_branch(0.3, beta, 20000, seed=7)
     weak = fit_power_law(x, n_boot=100, seed=0)
@@ -102,7 +104,7 @@ def test_mueth_fit_recovers_its_own_parameters():
 
 
 def test_model_comparison_prefers_the_true_form():
-    x = sample_two_branch(0.3, eq5_beta(0.3), 10000, seed=11)
+    x = sample_two_branch(0.3, two_branch_unit_mean_beta(0.3), 10000, seed=11)
     cmp = compare_models(x, n_boot=0)
     assert cmp.best == "two_branch"
     assert cmp.delta_aic["exponential"] > 10
@@ -118,24 +120,27 @@ def numerical_share(alpha: float, beta: float, xi: float = 1.0) -> float:
     return top / (quad(xp, 0, 1.0)[0] + quad(xp, 1.0, np.inf)[0])
 
 
-def test_eq9_closed_form_on_the_eq5_curve():
+def test_eq9_weak_moment_on_the_eq5_curve():
     for alpha in (0.0, 0.3, -0.2, 0.6):
-        beta = eq5_beta(alpha)
+        beta = two_branch_unit_mean_beta(alpha)
         num = numerical_share(alpha, beta)
-        assert num == pytest.approx(eq9_closed_form(alpha, beta), rel=1e-7)
-        assert num == pytest.approx(eq9_general(alpha, beta), rel=1e-7)
-    assert eq9_closed_form(0.3, 1.091) == pytest.approx(numerical_share(0.3, 1.091), rel=1e-3)
+        assert num == pytest.approx(two_branch_weak_moment(alpha, beta), rel=1e-7)
+        assert num == pytest.approx(two_branch_pressure_share(alpha, beta), rel=1e-7)
+    assert two_branch_weak_moment(0.3, 1.091) == pytest.approx(numerical_share(0.3, 1.091), rel=1e-3)
     # paper: p_w ~ 0.29 p for alpha = 0, beta = 1.4
-    assert eq9_general(0.0, 1.4) == pytest.approx(0.29, abs=0.005)
+    assert two_branch_pressure_share(0.0, 1.4) == pytest.approx(0.29, abs=0.005)
 
 
-def test_eq9_general_expression_off_the_curve():
+def test_eq9_general_share_off_the_curve():
     for alpha, beta in ((0.0, 1.0), (0.3, 2.0), (0.5, 0.7), (1.2, 1.5)):
-        assert numerical_share(alpha, beta) == pytest.approx(eq9_general(alpha, beta), rel=1e-7)
-    # the closed form of Eq. 9 is not general
-    assert abs(eq9_closed_form(0.0, 1.0) - numerical_share(0.0, 1.0)) > 0.01
+        assert numerical_share(alpha, beta) == pytest.approx(two_branch_pressure_share(alpha, beta), rel=1e-7)
+    # the closed form of Eq. 9 is not general: it is the weak branch's first moment, p_w/p only at mean 1
+    assert abs(two_branch_weak_moment(0.0, 1.0) - numerical_share(0.0, 1.0)) > 0.01
+    for alpha, beta in ((0.0, 1.0), (0.3, 2.0), (0.5, 0.7)):
+        weak = quad(lambda v, a=alpha, b=beta: v * float(two_branch_pdf(v, a, b)), 0, 1.0, epsabs=1e-13)[0]
+        assert two_branch_weak_moment(alpha, beta) == pytest.approx(weak, rel=1e-7)
     for xi in (0.3, 1.0, 2.5):
-        assert pressure_share(0.3, 2.0, xi) == pytest.approx(numerical_share(0.3, 2.0, xi), rel=1e-7)
+        assert two_branch_pressure_share(0.3, 2.0, xi) == pytest.approx(numerical_share(0.3, 2.0, xi), rel=1e-7)
 
 
 # ----------------------------------------------------------- partitions
@@ -144,7 +149,7 @@ def test_weak_strong_on_sampled_data():
     ws = weak_strong(x, alpha=0.0, beta=1.4)
     assert ws.weak_fraction == pytest.approx(two_branch_k(0.0, 1.4), abs=0.02)
     assert ws.pressure_share == pytest.approx(ws.predicted_general, abs=0.02)
-    assert ws.predicted_eq9 == pytest.approx(eq9_closed_form(0.0, 1.4))
+    assert ws.predicted_eq9 == pytest.approx(two_branch_weak_moment(0.0, 1.4))
 
 
 def test_equal_forces_are_documented_not_a_crash():
@@ -247,3 +252,53 @@ def test_mueth_bootstrap_newton_matches_lbfgsb(monkeypatch):
     assert fast.params == slow.params
     for k in ("b", "beta"):
         assert fast.stderr[k] == pytest.approx(slow.stderr[k], rel=1e-3)
+
+
+# ------------------------------------------------------- degenerate samples
+def test_fits_on_few_contacts_warn_and_record_it():
+    x = sample_two_branch(0.0, 1.4, 110, seed=3)  # about 64 weak and 46 strong contacts
+    n_strong = int(np.sum(x >= 1 - 1e-9))
+    assert x.size - n_strong >= MIN_FIT_CONTACTS > n_strong
+    with pytest.warns(UserWarning, match=rf"exponential_tail fit: {int(np.sum(x > 1))} contacts with N/<N> > 1 "
+                                         rf"\(fewer than {MIN_FIT_CONTACTS}\)"):
+        tail = fit_exponential_tail(x, n_boot=20)
+    assert tail.defined and len(tail.warnings) == 1 and "1/sqrt(n)" in tail.warnings[0]
+    assert tail.as_dict()["warnings"] == tail.warnings and "warnings=[" in repr(tail)
+    with pytest.warns(UserWarning, match=rf"two_branch fit: {n_strong} strong contacts"):
+        joint = fit_two_branch(x, n_boot=20)
+    assert len(joint.warnings) == 1  # the weak branch alone would not warn
+    with pytest.warns(UserWarning, match="power_law fit: .* contacts with 0.001 <= N/<N> < 1"):
+        fit_power_law(x[::2], n_boot=0)  # about 32 weak contacts
+    # enough contacts: no warning at all
+    big = sample_two_branch(0.0, 1.4, 2000, seed=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fits = [fit_exponential_tail(big, n_boot=0), fit_power_law(big, n_boot=0), fit_mueth(big, n_boot=0),
+                fit_two_branch(big, n_boot=0)]
+    assert all(f.defined and f.warnings == [] for f in fits)
+
+
+def test_sample_without_a_force_network_warns_in_every_fit():
+    # 60 disks each pinched between a floor and a lid, no two touching: 120 wall forces, no network
+    from contactopt.bodies import Wall
+    from contactopt.network import ContactNetwork
+
+    n = 60
+    pos = np.column_stack([3.0 * np.arange(n), np.ones(n)])
+    walls = [Wall([0, 0], [0, 1], name="floor"), Wall([0, 2], [0, -1], name="lid")]
+    pairs = [[n, k] for k in range(n)] + [[n + 1, k] for k in range(n)]
+    rn = np.random.default_rng(0).exponential(1.0, n)
+    net = ContactNetwork(pos, np.ones(n), pairs, boundaries=walls, forces=np.r_[rn, rn][:, None])
+    smp = force_sample(net)
+    assert smp.n == 2 * n and smp.z_force_carrying == 0.0
+    assert len(smp.warnings) == 1 and "no load-bearing network: 0 force-carrying particle-particle" in smp.warnings[0]
+    assert smp.as_dict()["warnings"] == list(smp.warnings)
+    for fit in (fit_exponential_tail, fit_power_law, fit_mueth, fit_two_branch):
+        with pytest.warns(UserWarning) as caught:
+            res = fit(smp, n_boot=0)
+        assert res.warnings[0] == smp.warnings[0]
+        assert [str(w.message) for w in caught] == [f"{res.model} fit: {w}" for w in res.warnings]
+    # a plain array carries no network: only the count rule applies
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert fit_mueth(smp.x, n_boot=0).warnings == []

@@ -1,16 +1,19 @@
 """Packings relaxed to rest: exported forces are in equilibrium; comparison with minimum-compliance forces."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import contactopt
-from contactopt.assembly import body_residuals, equilibrium_matrix
+from contactopt.assembly import body_residuals, dof_map, equilibrium_matrix
+from contactopt.distribution import fit_exponential_tail, force_sample
 from contactopt.md.contact_law import ContactLaw
 from contactopt.md.export import to_network
 from contactopt.md.protocols import BiaxialCompression, UniaxialCompression, generate
 from contactopt.md.simulation import new_state, run
+from contactopt.structure import coordination, force_carrying
 
 
 @pytest.fixture(scope="module")
@@ -55,6 +58,43 @@ def test_uniaxial_cylinder_reaches_rest():
     assert lid.dofs[2] == "loaded" and lid.load[2] < 0
 
 
+def test_uniaxial_width_scales_as_cube_root_of_n():
+    assert UniaxialCompression().width() == 20.0  # 20 mean diameters at the paper's n = 4000
+    assert UniaxialCompression(n=100).width() == pytest.approx(20.0 * (100 / 4000) ** (1 / 3))
+    # the command line builds its protocol by replace(): the width follows the new n
+    assert replace(UniaxialCompression(), n=500).width() == pytest.approx(10.0)
+    assert UniaxialCompression(n=100, width_diameters=4.0).width() == 4.0
+
+
+def test_uniaxial_small_n_is_several_layers_deep():
+    res = generate(UniaxialCompression(n=100, inertial=0.05, ke_tol=1e-4, force_tol=1e-2), seed=0, progress_every=0)
+    assert res.status == "static", res.check.describe()
+    assert res.warnings == [] and res.check.warning == ""
+    net = res.network
+    assert net.meta["cylinder_width_diameters"] == pytest.approx(5.85, abs=0.01)
+    d = 2.0 * float(net.radii.mean())
+    assert np.ptp(net.positions[:, 2]) > 2.5 * d  # centres span more than 2.5 diameters: 3 layers or more
+    z = coordination(net, force_carrying(net))
+    assert z["z"] > 2.5 and z["n_contacts_pp"] > z["n_contacts_wall"]
+
+
+def test_sub_monolayer_is_static_with_a_warning():
+    # the old default: 30 spheres in a cylinder 20 diameters wide make no force network
+    with pytest.warns(UserWarning, match="static state: no force network: 0 particle-particle contact"):
+        res = generate(UniaxialCompression(n=30, width_diameters=20.0, inertial=0.1), seed=0, progress_every=0)
+    assert res.status == "static" and res.check.met
+    assert res.check.n_contacts == 0 and res.check.n_wall_contacts > 0 and res.check.z == 0.0
+    assert len(res.warnings) == 1 and "WARNING: no force network" in res.check.describe()
+    assert "WARNING: no force network" in res.network.meta["static_check"]
+    # the statistics of its forces say so too
+    smp = force_sample(res.network)
+    assert smp.z_force_carrying == 0.0 and "no load-bearing network" in smp.warnings[0]
+    with pytest.warns(UserWarning) as caught:
+        tail = fit_exponential_tail(smp, n_boot=10)
+    assert [str(w.message) for w in caught] == [f"exponential_tail fit: {w}" for w in tail.warnings]
+    assert "no load-bearing network" in tail.warnings[0] and "(fewer than 50)" in tail.warnings[1]
+
+
 def triangular_lattice(n_side: int, strain: tuple[float, float]):
     """Equal disks on a periodic triangular lattice, compressed affinely by ``strain`` (eps_x, eps_y)."""
     R = 1e-3
@@ -67,8 +107,6 @@ def triangular_lattice(n_side: int, strain: tuple[float, float]):
 
 
 def test_affine_lattice_matches_min_compliance():
-    if not hasattr(contactopt, "solve_static"):
-        pytest.skip("contactopt.solve_static not available")
     k_n = 1e4
     x, radii, L = triangular_lattice(6, (2e-3, 5e-4))
     law = ContactLaw("linear", k_n, 0.3, mu=0.0, tangential="none")
@@ -83,16 +121,23 @@ def test_affine_lattice_matches_min_compliance():
 
 
 def test_disordered_packing_differs_by_a_self_stress(biaxial):
-    if not hasattr(contactopt, "solve_static"):
-        pytest.skip("contactopt.solve_static not available")
     net = biaxial.network
     k_n = biaxial.state.law_pp.k_n
     res = contactopt.solve_static(net, formulation="min_compliance", method="clarabel", friction=True,
                                   options={"stiffness": k_n})
-    diff = net.forces - res.r
-    rel = float(np.linalg.norm(diff) / np.linalg.norm(net.forces))
-    # not the same forces (a self-stress of the hyperstatic packing) ...
-    assert rel > 1e-3
-    # ... and the difference is a self-stress: it loads no body
-    H = equilibrium_matrix(net, friction=True)
-    assert np.linalg.norm(H @ diff.ravel()) < 1e-2 * np.linalg.norm(net.forces)
+    assert res.status == "solved"
+    diff = (net.forces - res.r).ravel()
+    # split the difference with an SVD of the scaled H (computed here, not by contactopt): its component in
+    # the row space of H is what unbalances bodies, its component in the null space is a self-stress
+    dofs = dof_map(net, friction=True)
+    Hs = equilibrium_matrix(net, friction=True).toarray() / dofs.scale[:, None]
+    _, sv, vt = np.linalg.svd(Hs)
+    rank = int(np.sum(sv > sv[0] * max(Hs.shape) * np.finfo(float).eps))
+    assert rank < Hs.shape[1]  # hyperstatic: a self-stress space exists
+    row = vt[:rank].T @ (vt[:rank] @ diff)
+    self_stress = diff - row
+    size = np.linalg.norm(net.forces)
+    # not the same forces: they differ by a self-stress of more than 1 % of the forces ...
+    assert np.linalg.norm(self_stress) > 1e-2 * size
+    # ... and the difference is that self-stress, up to the MD's residual (the rest is < 1 % of it)
+    assert np.linalg.norm(row) < 1e-2 * np.linalg.norm(self_stress)
