@@ -2,6 +2,13 @@
 
 Each command lives in :mod:`contactopt.commands` as a module with ``HELP`` (one
 line), ``add_arguments(parser)`` and ``run(args) -> int``.
+
+Errors never end in a traceback: a bad input file, option, method or
+formulation, a missing optional dependency or an unreadable path prints one
+line on stderr, ``contactopt COMMAND: <cause and fix>``, and exits with status
+2; any other exception prints one line naming it and exits with status 1. The
+global ``--debug`` shows the traceback instead. ``--version`` prints the
+installed version.
 """
 
 from __future__ import annotations
@@ -11,9 +18,27 @@ import importlib
 import sys
 from types import ModuleType
 
-__all__ = ["main"]
+from .errors import ContactoptError
+
+__all__ = ["main", "build_parser", "error_line", "version"]
 
 COMMANDS = ("demo", "solve", "analyse", "convert", "generate", "compare")
+
+USER_ERRORS = (ContactoptError, OSError, ImportError)
+"""Exceptions that are the input's or the environment's fault: exit status 2."""
+
+
+def version() -> str:
+    """The installed distribution's version, else ``contactopt.__version__``."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+
+    try:
+        return dist_version("contactopt")
+    except PackageNotFoundError:
+        import contactopt
+
+        return str(getattr(contactopt, "__version__", "unknown"))
 
 
 def _load(name: str) -> ModuleType | None:
@@ -30,6 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog="contactopt",
         description="Contact forces in granular packings (Radjai, Roux & Moreau, Chaos 9, 544 (1999)).",
     )
+    parser.add_argument("--version", action="version", version=f"contactopt {version()}")
+    parser.add_argument("--debug", action="store_true", help="show the traceback of an error")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         mod = _load(name)
@@ -41,7 +68,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def error_line(exc: BaseException) -> str:
+    """One line naming the cause of ``exc`` and, for a missing module, the fix."""
+    text = " ".join(str(exc).split())
+    if isinstance(exc, ModuleNotFoundError) and exc.name:
+        package = exc.name.split(".")[0]
+        text = f"{text or 'a module is missing'}; install it: python -m pip install {package}"
+    elif isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in text:
+        text = f"{exc.filename}: {text}"
+    if not isinstance(exc, USER_ERRORS):
+        text = f"internal error ({type(exc).__name__}: {text}); run with --debug for the traceback"
+    return text
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run ``contactopt`` with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
@@ -52,6 +93,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:
+        if args.debug:
+            raise
+        print(f"contactopt {args.command}: {error_line(exc)}", file=sys.stderr)
+        return 2 if isinstance(exc, USER_ERRORS) else 1
 
 
 if __name__ == "__main__":  # pragma: no cover

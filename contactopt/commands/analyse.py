@@ -3,7 +3,18 @@
 Prints a table (or, with ``--json``, one JSON object) of everything
 :mod:`contactopt.distribution` and :mod:`contactopt.stress` measure, and with
 ``--figures DIR`` writes the figures of :mod:`contactopt.plotting` there.
-NaN and infinite values are written as ``null`` in JSON.
+NaN and infinite values are written as ``null`` in JSON. Forces and stresses
+carry the network's units (``force_unit``, ``stress_unit``: LMGC90 2D forces
+are per unit thickness, N/m, and their stresses Pa).
+
+``--friction`` / ``--no-friction`` choose the rattler rule of the coordination
+numbers (default: as the input says, friction when its mu > 0 came from a
+source). ``--detect`` finds the contacts from the positions (for a file of
+particles only, e.g. a LAMMPS data file) and solves their forces with
+:func:`contactopt.solve_static`'s defaults (``nnls``, tol 1e-6) before
+analysing them; for other solver choices use ``contactopt solve --detect
+--out FILE`` and analyse FILE. A network without forces, or whose solve on
+the detected contacts does not succeed, exits with status 2.
 
 JSON keys
 ---------
@@ -11,11 +22,20 @@ JSON keys
     The path given.
 ``network``
     ``dim``, ``n_particles``, ``n_boundaries``, ``n_contacts``, ``periodic``.
+``force_unit``, ``stress_unit``
+    Units of the forces (``mean_force``, ...) and stresses (``sigma``, ``p``,
+    ``q``, ...) below.
+``friction``
+    ``enabled``, ``requested`` (true, false, or null: as the input says),
+    ``mu_source``, ``mu_min``, ``mu_max``, ``reason``.
+``detected``
+    Whether ``--detect`` found the contacts (the forces are then solved:
+    ``solve``, :meth:`StaticResult.summary`; null otherwise).
 ``options``
     ``xi``, ``exclude_walls``, ``floor``, ``x_min``, ``n_boot``, ``seed``, ``volume``.
 ``sample``
     Which contacts enter ``<N>`` (:class:`contactopt.distribution.ForceSample`):
-    ``n_used``, ``mean_force`` (N), ``n_contacts``, ``n_wall_excluded``,
+    ``n_used``, ``mean_force`` (force unit), ``n_contacts``, ``n_wall_excluded``,
     ``n_below_floor``, ``n_negative``, ``floor``, ``exclude_walls``.
 ``coordination``
     ``geometric`` and ``force_carrying``, each
@@ -82,11 +102,21 @@ from ..distribution import (
     strong_network,
     weak_strong,
 )
-from ..errors import ContactoptError
+from ..errors import NetworkError
 from ..network import ContactNetwork
 from ..stress import eq8_check, fabric_split, shear_contribution, stress_state
 from ..structure import FORCE_FLOOR, coordination, force_carrying, geometric_contacts
-from ._input import add_input_arguments, read_input
+from ._format import num
+from ._input import (
+    add_detect_arguments,
+    add_friction_argument,
+    add_input_arguments,
+    check_solvable,
+    describe_friction,
+    detect,
+    read_input,
+    resolve_friction,
+)
 
 __all__ = ["HELP", "add_arguments", "run", "analyse_network", "format_report", "write_figures"]
 
@@ -96,6 +126,8 @@ HELP = "force-network statistics (P(N/<N>), fits, weak/strong, stress, q/p) of a
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_input_arguments(p, "network file(s) or DEM export folder, with forces (any format contactopt.read knows)")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
+    add_friction_argument(p)
+    add_detect_arguments(p)
     p.add_argument("--figures", metavar="DIR", default=None, help="write the figures into DIR")
     p.add_argument("--figure-format", choices=("png", "pdf"), default="png", help="figure file type (default png)")
     p.add_argument("--xi", type=float, default=1.0, help="weak/strong threshold in units of <N> (default 1)")
@@ -125,9 +157,16 @@ def analyse_network(
     n_boot: int = 200,
     seed: int = 0,
     volume: str | float = "auto",
+    friction: bool | None = None,
 ) -> dict[str, Any]:
     """Every statistic of ``contactopt analyse`` as a dict (keys in the module docstring, without
-    ``file`` and ``figures``; values may be NaN, which :func:`run` writes as null)."""
+    ``file``, ``friction``, ``detected``, ``solve`` and ``figures``; values may be NaN, which :func:`run`
+    writes as null).
+
+    ``friction`` selects the rattler rule of the coordination numbers
+    (:meth:`ContactNetwork.resolve_friction`: None is as the network says).
+    """
+    fr = network.resolve_friction(friction, "analyse_network")
     smp = force_sample(network, exclude_walls=exclude_walls, floor=floor)
     tail = fit_exponential_tail(smp, n_boot=n_boot, seed=seed)
     weak = fit_power_law(smp, x_min=x_min, n_boot=n_boot, seed=seed)
@@ -142,12 +181,14 @@ def analyse_network(
     return {
         "network": {"dim": network.dim, "n_particles": network.n_particles, "n_boundaries": network.n_boundaries,
                     "n_contacts": network.n_contacts, "periodic": network.cell is not None},
+        "force_unit": network.force_unit,
+        "stress_unit": network.stress_unit,
         "options": {"xi": xi, "exclude_walls": exclude_walls, "floor": floor, "x_min": x_min, "n_boot": n_boot,
                     "seed": seed, "volume": volume},
         "sample": smp.as_dict(),
         "coordination": {
-            "geometric": coordination(network, geometric_contacts(network)),
-            "force_carrying": coordination(network, force_carrying(network, floor=floor)),
+            "geometric": coordination(network, geometric_contacts(network), friction=fr),
+            "force_carrying": coordination(network, force_carrying(network, floor=floor), friction=fr),
         },
         "histograms": {"linear": histogram(smp, scale="linear").as_dict(), "log": histogram(smp, scale="log").as_dict()},
         "fits": {"exponential_tail": tail.as_dict(), "power_law": weak.as_dict(),
@@ -188,7 +229,7 @@ def write_figures(network: ContactNetwork, report: dict[str, Any], folder: str |
     fits = [f for f in fits if f.defined]
     for scale in ("linlog", "loglog"):
         ax = cp.plot_distribution({"contacts": smp}, scale=scale, fits={"contacts": fits},
-                                  title=f"P(N/<N>), <N> = {smp.mean_force:.4g} N")
+                                  title=f"P(N/<N>), <N> = {num(smp.mean_force)} {network.force_unit}")
         paths.append(cp.save_figure(ax, out / f"distribution_{scale}.{fmt}"))
     curve = shear_contribution(network, volume=opts["volume"], exclude_walls=opts["exclude_walls"],
                                floor=opts["floor"])
@@ -223,16 +264,10 @@ def _clean(obj: Any) -> Any:
     return obj
 
 
-def _num(v: Any, fmt: str = ".4g") -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "n/a"
-    return format(v, fmt)
-
-
 def _pm(fit: dict[str, Any], key: str) -> str:
     if not fit["defined"]:
         return "undefined"
-    return f"{_num(fit['params'][key])} ± {_num(fit['stderr'].get(key))}"
+    return f"{num(fit['params'][key])} ± {num(fit['stderr'].get(key))}"
 
 
 def format_report(rep: dict[str, Any]) -> str:
@@ -241,6 +276,7 @@ def format_report(rep: dict[str, Any]) -> str:
                                  rep["fabric"], rep["shear_contribution"])
     net, cg, cf, sn = rep["network"], rep["coordination"]["geometric"], rep["coordination"]["force_carrying"], \
         rep["strong_network"]
+    fu, su = rep["force_unit"], rep["stress_unit"]
     L: list[str] = []
 
     def row(name: str, value: str) -> None:
@@ -248,15 +284,21 @@ def format_report(rep: dict[str, Any]) -> str:
 
     L.append(f"network: {net['dim']}D, {net['n_particles']} particles, {net['n_boundaries']} boundary bodies, "
              f"{net['n_contacts']} contacts{' (periodic)' if net['periodic'] else ''}")
+    if "friction" in rep:
+        L.append(describe_friction(rep["friction"]))
+    if rep.get("solve"):
+        sv = rep["solve"]
+        L.append(f"forces solved on the detected contacts: {sv['method']}/{sv['formulation']} {sv['status']}, "
+                 f"residual {num(sv['equilibrium_residual'], '.2e')} <N>")
     L.append("contacts in the statistics")
     row("used (force-carrying)", f"{s['n_used']} of {s['n_contacts']}")
     row("below the floor", f"{s['n_below_floor']} (floor {s['floor']:g} <N+>, {s['n_negative']} negative)")
     row("wall contacts excluded", f"{s['n_wall_excluded']}")
-    row("<N>", f"{_num(s['mean_force'])} N")
+    row("<N>", f"{num(s['mean_force'])} {fu}")
     L.append("coordination (particle-particle)")
-    row("z geometric / non-rattlers", f"{_num(cg['z'], '.3f')} / {_num(cg['z_nonrattler'], '.3f')} "
+    row("z geometric / non-rattlers", f"{num(cg['z'], '.3f')} / {num(cg['z_nonrattler'], '.3f')} "
         f"({int(cg['n_rattlers'])} rattlers)")
-    row("z force-carrying / non-rattlers", f"{_num(cf['z'], '.3f')} / {_num(cf['z_nonrattler'], '.3f')} "
+    row("z force-carrying / non-rattlers", f"{num(cf['z'], '.3f')} / {num(cf['z_nonrattler'], '.3f')} "
         f"({int(cf['n_rattlers'])} rattlers)")
     L.append("fits of P(N/<N>) (value ± bootstrap s.d.; range of N/<N>)")
     t, w, m, tb = f["exponential_tail"], f["power_law"], f["mueth"], f["two_branch"]
@@ -266,46 +308,46 @@ def format_report(rep: dict[str, Any]) -> str:
     row("Eqs. 3-4 alpha, beta", f"{_pm(tb, 'alpha')}, {_pm(tb, 'beta')}")
     if tb["defined"]:
         d = tb["derived"]
-        row("Eq. 4 k (fit / formula)", f"{_num(tb['params']['k'])} / {_num(d['k_eq4'])}")
+        row("Eq. 4 k (fit / formula)", f"{num(tb['params']['k'])} / {num(d['k_eq4'])}")
         de = tb["derived_stderr"].get("eq5_relative_residual")
-        row("Eq. 5 beta^2 vs (1-alpha)(2-alpha)", f"{_num(d['eq5_beta_squared'])} vs {_num(d['eq5_rhs'])} "
-            f"({_num(100 * d['eq5_relative_residual'], '.2g')} ± {_num(None if de is None else 100 * de, '.2g')} %)")
+        row("Eq. 5 beta^2 vs (1-alpha)(2-alpha)", f"{num(d['eq5_beta_squared'])} vs {num(d['eq5_rhs'])} "
+            f"({num(100 * d['eq5_relative_residual'], '.2g')} ± {num(None if de is None else 100 * de, '.2g')} %)")
     for name in ("exponential_tail", "power_law", "mueth", "two_branch"):
         if f[name]["message"]:
             row(f"  note ({name})", f[name]["message"])
     mc = rep["model_comparison"]
     row("model comparison", f"{mc['message']}  [{mc['criterion']}]")
-    row("  delta AIC", ", ".join(f"{k} {_num(v, '.1f')}" for k, v in mc["delta_aic"].items()))
+    row("  delta AIC", ", ".join(f"{k} {num(v, '.1f')}" for k, v in mc["delta_aic"].items()))
     L.append(f"weak / strong at xi = {ws['xi']:g} <N>")
-    row("weak fraction", f"{_num(ws['weak_fraction'], '.3f')} ({ws['n_weak']} weak, {ws['n_strong']} strong)")
-    row("p_w/p measured (sum N)", _num(ws["pressure_share"], ".3f"))
-    row("p_w/p Eq. 9 / general (separate fits)", f"{_num(ws['predicted_eq9'], '.3f')} / "
-        f"{_num(ws['predicted_general'], '.3f')}")
-    row("p_w/p Eq. 9 / general (joint fit)", f"{_num(ws['predicted_eq9_two_branch'], '.3f')} / "
-        f"{_num(ws['predicted_general_two_branch'], '.3f')}")
+    row("weak fraction", f"{num(ws['weak_fraction'], '.3f')} ({ws['n_weak']} weak, {ws['n_strong']} strong)")
+    row("p_w/p measured (sum N)", num(ws["pressure_share"], ".3f"))
+    row("p_w/p Eq. 9 / general (separate fits)", f"{num(ws['predicted_eq9'], '.3f')} / "
+        f"{num(ws['predicted_general'], '.3f')}")
+    row("p_w/p Eq. 9 / general (joint fit)", f"{num(ws['predicted_eq9_two_branch'], '.3f')} / "
+        f"{num(ws['predicted_general_two_branch'], '.3f')}")
     if ws["message"]:
         row("  note", ws["message"])
     row("strong network components", f"{sn['n_components']} (largest: {sn['largest_particles']} particles, "
         f"{sn['largest_contacts']} contacts, walls {sn['largest_walls'] or 'none'})")
     row("longest strong chain (contacts)", f"{sn['largest_chain_length']} (diameter of the largest component)")
-    L.append(f"stress (Love-Weber, V = {_num(st['volume'])} from {st['volume_method']})")
+    L.append(f"stress (Love-Weber, V = {num(st['volume'])} m^{net['dim']} from {st['volume_method']})")
     sig = np.asarray(st["sigma"])
-    row(f"sigma ({'N/m' if net['dim'] == 2 else 'Pa'}, compression > 0)", "; ".join(" ".join(_num(v, '.4g') for v in r) for r in sig))
-    row("p, q, q/p", f"{_num(st['p'])}, {_num(st['q'])}, {_num(st['q_over_p'], '.4f')}")
-    row("principal values", ", ".join(_num(v) for v in st["principal_values"]))
-    row("major direction (deg)", _num(st["major_angle_deg"], ".1f") + (" from x" if net["dim"] == 2 else " from z"))
-    row("Eq. 8 p = n_c <l N>/d", f"{_num(e8['p_eq8'])} (error {_num(e8['relative_error_eq8'], '.2e')})")
-    row("n_c <l><N>/d, l-N correlation", f"{_num(e8['p_uncorrelated'])}, {_num(e8['lN_correlation'], '.3e')}")
-    row("paper's n_c <l><N> (no 1/d)", _num(e8["paper_form"]))
+    row(f"sigma ({su}, compression > 0)", "; ".join(" ".join(num(v, '.4g') for v in r) for r in sig))
+    row(f"p, q ({su}), q/p", f"{num(st['p'])}, {num(st['q'])}, {num(st['q_over_p'], '.4f')}")
+    row(f"principal values ({su})", ", ".join(num(v) for v in st["principal_values"]))
+    row("major direction (deg)", num(st["major_angle_deg"], ".1f") + (" from x" if net["dim"] == 2 else " from z"))
+    row("Eq. 8 p = n_c <l N>/d", f"{num(e8['p_eq8'])} {su} (error {num(e8['relative_error_eq8'], '.2e')})")
+    row("n_c <l><N>/d, l-N correlation", f"{num(e8['p_uncorrelated'])} {su}, {num(e8['lN_correlation'], '.3e')}")
+    row("paper's n_c <l><N> (no 1/d)", f"{num(e8['paper_form'])} {su}")
     L.append(f"weak/strong split of stress and fabric at xi = {ws['xi']:g} <N>")
-    row("p_w/p, q_w/p (stress)", f"{_num(fab.get('p_weak_over_p'), '.3f')}, {_num(fab.get('q_weak_over_p'), '.3f')}")
-    row("p_s/p, q_s/p (stress)", f"{_num(fab.get('p_strong_over_p'), '.3f')}, "
-        f"{_num(fab.get('q_strong_over_p'), '.3f')}")
-    row("fabric anisotropy all / weak / strong", f"{_num(fab['aniso'], '.3f')} / {_num(fab['aniso_weak'], '.3f')} / "
-        f"{_num(fab['aniso_strong'], '.3f')}  (q_phi/p_phi, signed on the stress frame)")
+    row("p_w/p, q_w/p (stress)", f"{num(fab.get('p_weak_over_p'), '.3f')}, {num(fab.get('q_weak_over_p'), '.3f')}")
+    row("p_s/p, q_s/p (stress)", f"{num(fab.get('p_strong_over_p'), '.3f')}, "
+        f"{num(fab.get('q_strong_over_p'), '.3f')}")
+    row("fabric anisotropy all / weak / strong", f"{num(fab['aniso'], '.3f')} / {num(fab['aniso_weak'], '.3f')} / "
+        f"{num(fab['aniso_strong'], '.3f')}  (q_phi/p_phi, signed on the stress frame)")
     if fab["message"]:
         row("  note", fab["message"])
-    row("q(xi)/p at xi, total q/p", f"{_num(sc['at_xi']['q_below'], '.4f')}, {_num(sc['q_over_p'], '.4f')}")
+    row("q(xi)/p at xi, total q/p", f"{num(sc['at_xi']['q_below'], '.4f')}, {num(sc['q_over_p'], '.4f')}")
     if sc["message"]:
         row("  note", sc["message"])
     if rep.get("figures"):
@@ -315,16 +357,31 @@ def format_report(rep: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..static import solve_static
+
     name = " ".join(args.files)
-    try:
-        net = read_input(args.files, args.format_in, args.option)
-        rep = analyse_network(net, xi=args.xi, exclude_walls=args.exclude_walls, floor=args.floor,
-                              x_min=args.x_min, n_boot=args.n_boot, seed=args.seed, volume=_volume(args.volume))
-        rep["figures"] = write_figures(net, rep, args.figures, args.figure_format) if args.figures else []
-    except ContactoptError as exc:
-        print(f"contactopt analyse: {name}: {exc}", file=sys.stderr)
-        return 2
-    rep = {"file": name, **rep}
+    net = read_input(args.files, args.format_in, args.option)
+    solved: dict[str, Any] | None = None
+    if args.detect:
+        net = detect(net, args.detect_gap)
+    friction, fric = resolve_friction(net, args.friction)
+    if args.detect:
+        check_solvable(net, friction)
+        res = solve_static(net, friction=friction)
+        solved = res.summary()
+        if not res.success:
+            raise NetworkError(f"{name}: the forces of the detected contacts could not be solved "
+                               f"({res.status.value}: {res.message}); see contactopt solve {name} --detect")
+        net = res.network()
+    elif net.forces is None:
+        raise NetworkError(f"{name}: the network carries no contact forces to analyse; compute them with "
+                           f"contactopt solve {name} --out FORCES.npz and analyse FORCES.npz"
+                           + ("" if net.n_contacts else ", or pass --detect to find the contacts and solve them"))
+    rep = analyse_network(net, xi=args.xi, exclude_walls=args.exclude_walls, floor=args.floor,
+                          x_min=args.x_min, n_boot=args.n_boot, seed=args.seed, volume=_volume(args.volume),
+                          friction=friction)
+    rep = {"file": name, "friction": fric, "detected": bool(args.detect), "solve": solved, **rep}
+    rep["figures"] = write_figures(net, rep, args.figures, args.figure_format) if args.figures else []
     if args.json:
         json.dump(_clean(rep), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write("\n")

@@ -7,12 +7,20 @@ on a hyperstatic network the methods pick different admissible force sets.
 Without FILE the network is a small Fig. 8 lattice (``--nx``, ``--ny``,
 ``--seed``).
 
+``--friction`` / ``--no-friction``: Coulomb cones or none (default: as the
+input says, friction when its mu > 0 came from a source; the built-in lattice
+is frictionless). Methods that cannot solve the problem (OSQP on 3D cones, a
+missing optional solver) get a row saying why.
+
 JSON keys (``--json``): ``network`` (``n_particles``, ``n_contacts``,
-``dim``), ``rows``: a list of objects with ``method``, ``formulation``,
-``status``, ``equilibrium_residual``, ``cone_violation``, ``solve_time``,
-``iterations``, ``spread`` (null for the reference row or a failed solve),
-``error`` (null, or why the method could not run). ``--max-iter`` caps every
-method's iterations (default: each method's own cap).
+``dim``), ``force_unit``, ``friction`` (``enabled``, ``requested``,
+``mu_source``, ``mu_min``, ``mu_max``, ``reason``), ``rows``: a list of
+objects with ``method``, ``formulation``, ``status``,
+``equilibrium_residual``, ``cone_violation``, ``solve_time``,
+``iterations``, ``mean_normal_force`` (force unit), ``spread`` (null for the
+reference row or a failed solve), ``error`` (null, or why the method could
+not run). ``--max-iter`` caps every method's iterations (default: each
+method's own cap).
 """
 
 from __future__ import annotations
@@ -25,7 +33,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import OptionError
-from ._input import add_input_arguments, read_input
+from ._format import num, table
+from ._input import (
+    add_friction_argument,
+    add_input_arguments,
+    check_solvable,
+    describe_friction,
+    read_input,
+    resolve_friction,
+)
 
 HELP = "compare every static method on one network (status, residual, time, force spread)"
 
@@ -48,7 +64,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--nx", type=int, default=20)
     p.add_argument("--ny", type=int, default=14)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--friction", action="store_true")
+    add_friction_argument(p)
     p.add_argument("--tol", type=float, default=1e-6)
     p.add_argument("--max-iter", type=int, default=None,
                    help="iteration cap of every method (default each method's own; the plain relaxation's is 1e5 "
@@ -68,7 +84,7 @@ def compare(network: Any, friction: bool = False, tol: float = 1e-6,
     for method, form in PAIRS:
         row: dict[str, Any] = {"method": method, "formulation": form, "status": None, "error": None,
                                "equilibrium_residual": None, "cone_violation": None, "solve_time": None,
-                               "iterations": None, "spread": None}
+                               "iterations": None, "mean_normal_force": None, "spread": None}
         try:
             res = solve_static(problem, formulation=form, method=method, tol=tol, max_iter=max_iter)
         except (OptionError, ImportError) as exc:
@@ -76,7 +92,8 @@ def compare(network: Any, friction: bool = False, tol: float = 1e-6,
             rows.append(row)
             continue
         row.update(status=res.status.value, equilibrium_residual=res.equilibrium_residual(),
-                   cone_violation=res.cone_violation(), solve_time=res.solve_time, iterations=res.iterations)
+                   cone_violation=res.cone_violation(), solve_time=res.solve_time, iterations=res.iterations,
+                   mean_normal_force=res.mean_normal)
         if res.success:
             if ref is None:
                 ref = res
@@ -88,34 +105,32 @@ def compare(network: Any, friction: bool = False, tol: float = 1e-6,
 
 def run(args: argparse.Namespace) -> int:
     if args.files:
-        from ..errors import ContactoptError
-
-        try:
-            net = read_input(args.files, args.format_in, args.option)
-        except ContactoptError as exc:
-            print(f"contactopt compare: {' '.join(args.files)}: {exc}", file=sys.stderr)
-            return 2
+        net = read_input(args.files, args.format_in, args.option)
     else:
         from ..library import fig8_network
 
         net = fig8_network(nx=args.nx, ny=args.ny, seed=args.seed)
-    rows = compare(net, args.friction, args.tol, args.max_iter)
+    friction, fric = resolve_friction(net, args.friction)
+    check_solvable(net, friction)
+    rows = compare(net, friction, args.tol, args.max_iter)
+    fu = net.force_unit
     if args.json:
         json.dump({"network": {"n_particles": net.n_particles, "n_contacts": net.n_contacts, "dim": net.dim},
-                   "rows": rows}, sys.stdout, indent=2)
+                   "force_unit": fu, "friction": fric, "rows": rows}, sys.stdout, indent=2)
         sys.stdout.write("\n")
         return 0
     print(net)
-    head = f"{'method':15s} {'formulation':12s} {'status':11s} {'residual/<N>':>12s} {'cone':>9s} " \
-           f"{'time s':>8s} {'iter':>7s} {'spread/<N>':>10s}"
-    print(head)
-    print("-" * len(head))
+    print(describe_friction(fric))
+    cells = []
     for r in rows:
         if r["error"] is not None:
-            print(f"{r['method']:15s} {r['formulation']:12s} n/a         ({r['error'][:70]})")
+            cells.append([r["method"], r["formulation"], "n/a"] + ["-"] * 6 + [r["error"]])
             continue
         spread = "ref" if r["spread"] is None and r["status"] == "solved" else (
-            "-" if r["spread"] is None else f"{r['spread']:.3g}")
-        print(f"{r['method']:15s} {r['formulation']:12s} {r['status']:11s} {r['equilibrium_residual']:12.2e} "
-              f"{r['cone_violation']:9.1e} {r['solve_time']:8.3f} {r['iterations']:7d} {spread:>10s}")
+            "-" if r["spread"] is None else num(r["spread"], ".3g"))
+        cells.append([r["method"], r["formulation"], r["status"], num(r["equilibrium_residual"], ".2e"),
+                      num(r["cone_violation"], ".1e"), num(r["solve_time"], ".3f"), str(r["iterations"]),
+                      num(r["mean_normal_force"], ".4g"), spread, ""])
+    print(table(["method", "formulation", "status", "residual/<N>", "cone", "time s", "iter", f"<N> {fu}",
+                 "spread/<N>", "note"], cells, right=[False, False, False] + [True] * 6 + [False]))
     return 0

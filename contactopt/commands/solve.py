@@ -1,26 +1,50 @@
 """``contactopt solve FILE...``: static forces on a network file (or DEM export).
 
-Prints the status, contactopt's own residuals, the times, the indeterminacy
-counts and (``--bounds``) the per-contact force-bound summary; ``--out`` writes
-the network with the computed forces (any format :func:`contactopt.io.write`
-knows, by extension).
+Prints the friction used and why, the status, contactopt's own residuals, the
+times, then writes ``--out`` (the network with the computed forces, any format
+:func:`contactopt.io.write` knows, by extension), then the optional reports:
+the indeterminacy counts (skipped with ``--no-structure``) and, with
+``--bounds``, the per-contact force-bound summary. A report that cannot be
+computed (a missing optional module, too large a problem) reads
+"unavailable (why)"; the forces are written by then. Forces are in the
+network's unit (``N``, or ``N/m`` for the per-unit-thickness forces of LMGC90
+2D), printed with every force.
+
+``--friction`` / ``--no-friction`` choose Coulomb cones or none; the default
+is the input's own: friction when its mu > 0 came from a source (the file, a
+parameter file, ``--option mu=VALUE``). ``--friction`` on an input with no
+friction coefficient is an error naming ``--option mu=``.
+
+A network without contacts (a LAMMPS data file, say) has nothing to solve
+(exit 2); ``--detect`` finds its contacts from the positions first (surface
+gap at most ``--detect-gap`` mean radii), replacing the file's contacts.
 
 JSON keys (``--json``): ``file``, ``network`` (``n_particles``,
-``n_contacts``, ``dim``), ``result`` (:meth:`StaticResult.summary`: ``status``,
-``message``, ``method``, ``formulation``, ``friction``, ``iterations``,
-``build_time``, ``solve_time``, ``tol``, ``equilibrium_residual`` (max per-body
-max(|f|, |tau|/R) / <N>), ``equilibrium_residual_abs`` (N), ``residual_norm``
-(N), ``cone_violation``, ``complementarity_gap``, ``mean_normal_force``,
-``mechanism`` when infeasible), ``structure`` (``n_dof``, ``rank``, ``h``,
-``k``, ``rank_method``, ``rank_tol``, ``n_rattlers``, coordination numbers),
-``bounds`` with ``--bounds`` (``n_unbounded``, ``mean_width`` over bounded
-contacts in N, ``max_width``), ``out`` (the written path or null).
+``n_contacts``, ``dim``), ``force_unit``, ``stress_unit``, ``friction``
+(``enabled``, ``requested``: true, false or null for "as the input says",
+``mu_source``, ``mu_min``, ``mu_max``, ``reason``), ``detected`` (true when
+``--detect`` found the contacts), ``result``
+(:meth:`StaticResult.summary`: ``status``, ``message``, ``method``,
+``formulation``, ``friction``, ``iterations``, ``build_time``,
+``solve_time``, ``tol``, ``equilibrium_residual`` (max per-body
+max(|f|, |tau|/R) / <N>), ``equilibrium_residual_abs`` (force unit),
+``residual_norm`` (force unit), ``cone_violation``, ``complementarity_gap``,
+``mean_normal_force`` (force unit), ``mechanism`` when infeasible),
+``structure`` (``n_dof``, ``rank``, ``h``, ``k``, ``rank_method``,
+``rank_tol``, ``n_rattlers``, coordination numbers; ``{"unavailable": why}``
+when it cannot be computed, null with ``--no-structure``), ``bounds`` with
+``--bounds`` (``n_unbounded``, ``mean_width`` over bounded contacts and
+``max_width``, in the force unit; or ``{"unavailable": why}``), ``out`` (the
+written path or null).
 
 ``--progress`` prints the iteration and residual to stderr every 2 s while an
 iterating method (transfer) runs; Ctrl-C then stops it after the current sweep
 (status ``stopped``: the iterate is reported, and written with ``--out``); a
-second Ctrl-C aborts. Exit status: 0 solved or infeasible (with its
-certificate), 130 stopped, 1 otherwise, 2 on a bad input file or option.
+second Ctrl-C aborts. ``--bounds`` prints its progress on stderr every ~2 s
+when stderr is a terminal or ``--progress`` is given. Exit status: 0 solved
+or infeasible (with its certificate), 130 stopped, 1 otherwise (not
+converged, or an internal error), 2 on a bad input file or option, a missing
+optional module, or nothing to solve.
 """
 
 from __future__ import annotations
@@ -30,31 +54,50 @@ import json
 import signal
 import sys
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 
-from ._input import add_input_arguments, read_input
+from ..cli import error_line
+from ._format import num
+from ._input import (
+    add_detect_arguments,
+    add_friction_argument,
+    add_input_arguments,
+    check_solvable,
+    describe_friction,
+    detect,
+    read_input,
+    resolve_friction,
+)
 
 HELP = "solve for static contact forces on a network file"
+
+T = TypeVar("T")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_input_arguments(p, "network file(s) or DEM export folder (any format contactopt.read knows)")
     p.add_argument("--formulation", default="nnls", help="nnls, feasibility, min_norm, min_compliance, nearest")
     p.add_argument("--method", default=None, help="transfer, transfer_accel, clarabel, osqp, highs, cvxpy, scipy_nnls")
-    p.add_argument("--friction", action="store_true", help="Coulomb friction with the network's mu")
+    add_friction_argument(p)
+    add_detect_arguments(p)
     p.add_argument("--tol", type=float, default=1e-6, help="target per-body residual / <N> (default 1e-6)")
     p.add_argument("--max-iter", type=int, default=None)
     p.add_argument("--stiffness", type=float, default=None, help="k_n (N/m) for min_compliance")
     p.add_argument("--tangential-stiffness", type=float, default=None,
                    help="k_t (N/m) for min_compliance with --friction (default k_n)")
-    p.add_argument("--bounds", action="store_true", help="also compute per-contact normal-force bounds")
+    p.add_argument("--bounds", action="store_true",
+                   help="also compute per-contact normal-force bounds (progress on stderr when it is a terminal, "
+                        "or with --progress)")
+    p.add_argument("--no-structure", dest="structure", action="store_false",
+                   help="skip the indeterminacy report (rank of H, h, k, rattlers)")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
     p.add_argument("--out", default=None, help="write the network with the computed forces here")
     p.add_argument("--progress", action="store_true",
-                   help="a line on stderr every 2 s while an iterating method runs; Ctrl-C then stops it after the "
-                        "current sweep and reports the iterate (twice: abort)")
+                   help="a line on stderr every 2 s while an iterating method or --bounds runs; Ctrl-C then stops "
+                        "the method after the current sweep and reports the iterate (twice: abort)")
 
 
 class _Progress:
@@ -80,18 +123,40 @@ class _Progress:
             print(f"  iteration {info['iteration']}: residual {info['residual']:.3e} <N>", file=sys.stderr, flush=True)
 
 
+
+OPTIONAL_ERRORS = (ValueError, ImportError, MemoryError, ArithmeticError, RuntimeError)
+"""What an optional report may raise: it then reads "unavailable (why)"."""
+
+
+def _optional(compute: Callable[[], T]) -> tuple[T | None, str | None]:
+    """``(compute(), None)``, or ``(None, why)`` when it raises one of :data:`OPTIONAL_ERRORS`."""
+    try:
+        return compute(), None
+    except OPTIONAL_ERRORS as exc:
+        return None, error_line(exc)
+
+
+def _bounds_summary(lo: np.ndarray, hi: np.ndarray) -> dict[str, Any]:
+    fin = np.isfinite(hi)
+    width = hi[fin] - lo[fin]
+    return {"n_unbounded": int((~fin).sum()),
+            "mean_width": float(width.mean()) if width.size else None,
+            "max_width": float(width.max()) if width.size else None}
+
+
 def run(args: argparse.Namespace) -> int:
     from .. import io as cio
-    from ..errors import ContactoptError
     from ..static import solve_static
+    from ..static.bounds import force_bounds
     from ..structure import structure
 
     name = " ".join(args.files)
-    try:
-        net = read_input(args.files, args.format_in, args.option)
-    except ContactoptError as exc:
-        print(f"contactopt solve: {name}: {exc}", file=sys.stderr)
-        return 2
+    net = read_input(args.files, args.format_in, args.option)
+    if args.detect:
+        net = detect(net, args.detect_gap)
+    friction, fric = resolve_friction(net, args.friction)
+    check_solvable(net, friction)
+    fu = net.force_unit
     options: dict[str, Any] = {}
     if args.stiffness is not None:
         options["stiffness"] = args.stiffness
@@ -100,46 +165,54 @@ def run(args: argparse.Namespace) -> int:
     progress = _Progress() if args.progress else None
     previous = None if progress is None else signal.signal(signal.SIGINT, progress.interrupt)
     try:
-        res = solve_static(net, formulation=args.formulation, method=args.method, friction=args.friction,
+        res = solve_static(net, formulation=args.formulation, method=args.method, friction=friction,
                            tol=args.tol, max_iter=args.max_iter, callback=progress, options=options or None)
     finally:
         if previous is not None:
             signal.signal(signal.SIGINT, previous)
-    st = structure(net, friction=args.friction)
     out: dict[str, Any] = {
         "file": name,
         "network": {"n_particles": net.n_particles, "n_contacts": net.n_contacts, "dim": net.dim},
+        "force_unit": fu,
+        "stress_unit": net.stress_unit,
+        "friction": fric,
+        "detected": bool(args.detect),
         "result": res.summary(),
-        "structure": st.as_dict(),
+        "structure": None,
         "out": None,
     }
-    if args.bounds:
-        from ..static.bounds import force_bounds
-
-        lo, hi = force_bounds(net, friction=args.friction)
-        fin = np.isfinite(hi)
-        width = hi[fin] - lo[fin]
-        out["bounds"] = {
-            "n_unbounded": int((~fin).sum()),
-            "mean_width": float(width.mean()) if width.size else None,
-            "max_width": float(width.max()) if width.size else None,
-        }
+    text = not args.json
+    if text:
+        print(f"{name}: {net}")
+        print(f"  {describe_friction(fric)}")
+        print(res)
+        print(f"  residual {res.equilibrium_residual():.3e} <N> ({res.equilibrium_residual(relative=False):.3e} {fu}), "
+              f"||H r + F|| = {res.residual_norm():.3e} {fu}, cone violation {res.cone_violation():.2e}")
+        print(f"  build {res.build_time:.3f} s, solve {res.solve_time:.3f} s, <N> = {num(res.mean_normal)} {fu}",
+              flush=True)
     if args.out:
         cio.write(res.network(), args.out)
         out["out"] = args.out
+        if text:
+            print(f"  forces written to {args.out}", flush=True)
+    if args.structure:
+        st, why = _optional(lambda: structure(net, friction=friction))
+        out["structure"] = {"unavailable": why} if st is None else st.as_dict()
+        if text:
+            print(f"  structure: unavailable ({why})" if st is None else "  " + str(st).replace("\n", "\n  "),
+                  flush=True)
+    elif text:
+        print("  structure: skipped (--no-structure)")
+    if args.bounds:
+        # progress= is passed only when wanted: the default (False) is the quiet run
+        progress_kw: dict[str, Any] = {"progress": True} if args.progress or sys.stderr.isatty() else {}
+        bounds, why = _optional(lambda: force_bounds(net, friction=friction, **progress_kw))
+        out["bounds"] = b = {"unavailable": why} if bounds is None else _bounds_summary(*bounds)
+        if text:
+            print(f"  force bounds: unavailable ({why})" if bounds is None else
+                  f"  force bounds: {b['n_unbounded']} contacts unbounded above; mean width "
+                  f"{num(b['mean_width'])} {fu}, max {num(b['max_width'])} {fu}")
     if args.json:
         json.dump(out, sys.stdout, indent=2, default=float)
         sys.stdout.write("\n")
-    else:
-        print(f"{name}: {net}")
-        print(res)
-        print(f"  residual {res.equilibrium_residual():.3e} <N> ({res.equilibrium_residual(relative=False):.3e} N), "
-              f"||H r + F|| = {res.residual_norm():.3e} N, cone violation {res.cone_violation():.2e}")
-        print(f"  build {res.build_time:.3f} s, solve {res.solve_time:.3f} s, <N> = {res.mean_normal:.4g} N")
-        print("  " + str(st).replace("\n", "\n  "))
-        if "bounds" in out:
-            b = out["bounds"]
-            print(f"  force bounds: {b['n_unbounded']} contacts unbounded above; mean width {b['mean_width']}")
-        if args.out:
-            print(f"  forces written to {args.out}")
     return 0 if res.status.value in ("solved", "infeasible") else (130 if res.status.value == "stopped" else 1)

@@ -180,9 +180,17 @@ def _expand(path_or_paths: PathLike | Sequence[PathLike]) -> list[Path]:
     return out
 
 
-def _lookup(format: str) -> Format:
+def _readable() -> list[str]:
+    return sorted(k for k, f in FORMATS.items() if f.reader is not None)
+
+
+def _writable() -> list[str]:
+    return sorted(k for k, f in FORMATS.items() if f.writer is not None)
+
+
+def _lookup(format: str, names: list[str], flag: str) -> Format:
     if format not in FORMATS:
-        raise OptionError(f"format: unknown format {format!r}; available: {sorted(FORMATS)}")
+        raise OptionError(f"format: unknown format {format!r}; available: {names} (command line: {flag} FORMAT)")
     return FORMATS[format]
 
 
@@ -191,7 +199,8 @@ def _check_options(fn: Callable[..., Any], options: dict[str, Any], what: str) -
     valid = [p.name for p in params if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
     unknown = sorted(set(options) - set(valid))
     if unknown:
-        raise OptionError(f"{what}: unknown option(s) {unknown}; valid options: {valid or 'none'}")
+        raise OptionError(f"{what}: unknown option(s) {unknown}; valid options: {valid or 'none'} "
+                          "(command line: --option KEY=VALUE)")
 
 
 def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None, **options: Any) -> ContactNetwork:
@@ -241,13 +250,13 @@ def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None
             what = "no known format" if not found else f"several formats {found}"
             raise FormatError(
                 f"read: cannot infer the format of {[str(p) for p in paths]} ({what}; {seen}); "
-                f"pass format= one of {sorted(FORMATS)}"
+                f"pass format= one of {_readable()} (command line: --from FORMAT)"
             )
         format = found[0]
-    fmt = _lookup(format)
+    fmt = _lookup(format, _readable(), "--from")
     if fmt.reader is None:
-        raise OptionError(f"format {format!r} can be written but not read; readable: "
-                          f"{sorted(k for k, f in FORMATS.items() if f.reader is not None)}")
+        raise OptionError(f"format {format!r} can be written but not read; readable: {_readable()} "
+                          "(command line: --from FORMAT)")
     _check_options(fmt.reader, options, f"read (format {format!r})")
     return fmt.reader(paths, **options)
 
@@ -262,7 +271,8 @@ def write_format(path: PathLike) -> str:
     if not matches:
         suffixes = sorted({s for f in FORMATS.values() if f.writer is not None for s in f.suffixes})
         raise FormatError(f"write: cannot infer the format of {str(path)!r} from its suffix; "
-                          f"known suffixes {suffixes}, or pass format= one of {sorted(FORMATS)}")
+                          f"known suffixes {suffixes}, or pass format= one of {_writable()} "
+                          "(command line: --to FORMAT)")
     return max(matches)[1]
 
 
@@ -304,11 +314,11 @@ def write(network: ContactNetwork, path: PathLike, format: str | None = None, **
     >>> [p.name for p in write(square_packing(2), folder / "tables", format="csv")]
     ['particles.csv', 'contacts.csv', 'system.json']
     """
-    fmt = _lookup(write_format(path) if format is None else format)
+    fmt = _lookup(write_format(path) if format is None else format, _writable(), "--to")
     format = fmt.name
     if fmt.writer is None:
-        raise OptionError(f"format {format!r} can be read but not written; writable: "
-                          f"{sorted(k for k, f in FORMATS.items() if f.writer is not None)}")
+        raise OptionError(f"format {format!r} can be read but not written; writable: {_writable()} "
+                          "(command line: --to FORMAT)")
     params = list(inspect.signature(fmt.writer).parameters)[2:]
     unknown = sorted(set(options) - set(params))
     if unknown:
