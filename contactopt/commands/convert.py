@@ -10,7 +10,7 @@ parse, e.g. ``--option timestep=1000 --option loaded='["top"]'``).
 Prints one line per written file and, for a network carrying forces, the
 static imbalance of those forces (largest per-body residual over <N>);
 ``--json`` prints one object with the keys ``input`` (list of str),
-``output`` (list of str), ``format_in``, ``format_out``, ``network``
+``output`` (list of str), ``format_in``, ``format_out``, ``force_unit``, ``network``
 (``n_particles``, ``n_boundaries``, ``n_contacts``, ``dim``, ``periodic``) and
 ``static_imbalance`` (:meth:`contactopt.io.Imbalance.as_dict`, or null).
 Exit status 0 on success, 2 on a bad file or option (the message on stderr).
@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
+from ._format import num
 from ._input import add_input_arguments, read_input
 
 HELP = "convert a network file (or a DEM export folder) to another format"
@@ -35,24 +35,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from .. import io as cio
-    from ..errors import ContactoptError
+    from ..errors import OptionError
 
     if len(args.files) < 2:
-        print("convert: give at least one input and the output path (contactopt convert IN OUT)", file=sys.stderr)
-        return 2
+        raise OptionError("give at least one input and the output path (contactopt convert IN OUT)")
     *inputs, output = args.files
-    try:
-        net = read_input(inputs, args.format_in, args.option)
-        written = cio.write(net, output, format=args.format_out)
-    except ContactoptError as exc:
-        print(f"convert: {exc}", file=sys.stderr)
-        return 2
+    net = read_input(inputs, args.format_in, args.option)
+    written = cio.write(net, output, format=args.format_out)
     files = [str(p) for p in (written if isinstance(written, list) else [written])]
     imb = None if net.forces is None else cio.static_imbalance(net).as_dict()
     if args.json:
         print(json.dumps({
             "input": inputs, "output": files, "format_in": args.format_in or net.meta.get("format"),
-            "format_out": args.format_out or cio.write_format(output),
+            "format_out": args.format_out or cio.write_format(output), "force_unit": net.force_unit,
             "network": {"n_particles": net.n_particles, "n_boundaries": net.n_boundaries,
                         "n_contacts": net.n_contacts, "dim": net.dim,
                         "periodic": None if net.cell is None else net.cell.periodic.tolist()},
@@ -64,5 +59,5 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {f}")
     if imb is not None:
         print(f"file forces: static imbalance max {imb['max']:.3g} <N>, median {imb['median']:.3g} <N> "
-              f"(<N> = {imb['mean_normal_force']:.6g} N)")
+              f"(<N> = {num(imb['mean_normal_force'], '.6g')} {net.force_unit})")
     return 0

@@ -11,7 +11,8 @@ writes into ``--out``:
 * ``force_chains.png`` -- the force-chain picture (line thickness ~ N, Fig. 8);
 * ``distribution.png`` -- P(N/<N>) of the relaxation and of Clarabel, lin-log,
   with the fitted exponential tail (Fig. 2's axes);
-* ``report.md`` and ``report.json`` -- every number below, computed in this run;
+* ``report.md`` and ``report.json`` -- every number below, computed in this run
+  (forces in ``force_unit``, stresses in ``stress_unit``: the network's own);
 * ``network.npz`` -- the network with the relaxation's forces
   (:func:`contactopt.io.read` reads it back).
 """
@@ -26,6 +27,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ._format import num
 
 HELP = "run the main job: the paper's Fig. 8 network, solved, measured and drawn (figures + report)"
 
@@ -137,6 +140,8 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
     report: dict[str, Any] = {
         "network": {"nx": nx, "ny": ny, "removal": removal, "seed": seed, "n_particles": net.n_particles,
                     "n_contacts": net.n_contacts, "n_removed": net.meta.get("n_removed")},
+        "force_unit": net.force_unit,
+        "stress_unit": net.stress_unit,
         "structure": st.as_dict(),
         "runs": [_row(k, v) for k, v in runs.items()],
         "max_force_difference_transfer_vs_clarabel": spread,
@@ -154,7 +159,7 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
 
 
 def _fmt(v: Any, spec: str = ".3g") -> str:
-    return "-" if v is None else format(v, spec)
+    return "-" if v is None else num(v, spec)
 
 
 def _markdown(rep: dict[str, Any]) -> str:
@@ -193,7 +198,8 @@ def _markdown(rep: dict[str, Any]) -> str:
         "",
         "## Force distribution (force-carrying contacts)",
         "",
-        "| solution | contacts | <N> (N) | beta (N > <N>) | fit range | weak fraction | weak share of sum N |",
+        f"| solution | contacts | <N> ({rep['force_unit']}) | beta (N > <N>) | fit range | weak fraction | "
+        "weak share of sum N |",
         "|---|---|---|---|---|---|---|",
     ]
     for name, st in rep["statistics"].items():

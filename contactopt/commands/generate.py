@@ -80,18 +80,14 @@ def _protocol(args: argparse.Namespace) -> Any:
 
 def run(args: argparse.Namespace) -> int:
     from .. import io as cio
-    from ..errors import ContactoptError, OptionError
+    from ..errors import OptionError
     from ..md.export import to_network
     from ..md.protocols import generate
 
-    try:
-        proto = _protocol(args)
-        if args.snapshot_every and (args.snapshots is None or args.protocol == "simple_shear"):
-            raise OptionError("--snapshot-every: needs --snapshots DIR, and is not available for simple_shear "
-                              "(its networks exist only at whole Lees-Edwards periods; they are recorded)")
-    except ContactoptError as exc:
-        print(f"contactopt generate: {exc}", file=sys.stderr)
-        return 2
+    proto = _protocol(args)
+    if args.snapshot_every and (args.snapshots is None or args.protocol == "simple_shear"):
+        raise OptionError("--snapshot-every: needs --snapshots DIR, and is not available for simple_shear "
+                          "(its networks exist only at whole Lees-Edwards periods; they are recorded)")
     snap_dir = Path(args.snapshots) if args.snapshots else None
     if snap_dir is not None:
         snap_dir.mkdir(parents=True, exist_ok=True)
@@ -105,15 +101,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"[{p.phase}] step {p.step}  t={p.time:.5g} s  E_k={p.kinetic:.4g} J  E_el={p.elastic:.4g} J  "
               f"walls=({walls})  contacts={p.n_contacts}", file=sys.stderr, flush=True)
 
-    try:
-        res = generate(proto, seed=args.seed, kernel=args.kernel, integrator=args.integrator,
-                       checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every if args.checkpoint else 0,
-                       resume=args.resume, callback=show if args.progress else None,
-                       progress_every=args.progress, snapshot_every=args.snapshot_every,
-                       on_snapshot=write_snapshot if args.snapshot_every else None)
-    except ContactoptError as exc:
-        print(f"contactopt generate: {exc}", file=sys.stderr)
-        return 2
+    res = generate(proto, seed=args.seed, kernel=args.kernel, integrator=args.integrator,
+                   checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every if args.checkpoint else 0,
+                   resume=args.resume, callback=show if args.progress else None,
+                   progress_every=args.progress, snapshot_every=args.snapshot_every,
+                   on_snapshot=write_snapshot if args.snapshot_every else None)
     if snap_dir is not None:
         for net in res.records:
             cio.write(net, snap_dir / f"{args.protocol}-record-{int(net.meta['md_step']):09d}.npz")
