@@ -96,7 +96,11 @@ def test_demo_small_writes_figures_and_a_consistent_report(tmp_path: Path) -> No
     res = np.abs(co.body_residuals(net, net.forces[:, :1]))
     assert res.max() / rn[rn > 0].mean() <= 1e-3
     assert all(v == 1.0 for v in on_disk["bounds"]["fraction_inside"].values())
-    assert "transfer" in (tmp_path / "report.md").read_text()
+    md = (tmp_path / "report.md").read_text()
+    assert "transfer" in md
+    # forces carry the network's unit, in both reports
+    assert (on_disk["force_unit"], on_disk["stress_unit"]) == (net.force_unit, net.stress_unit)
+    assert f"| <N> ({net.force_unit}) |" in md
 
 
 def test_solve_progress_and_clean_interrupt(tmp_path: Path) -> None:

@@ -23,7 +23,7 @@ from ..network import ContactNetwork
 from ..structure import GAP_TOL
 
 __all__ = ["add_input_arguments", "add_friction_argument", "add_detect_arguments", "parse_options", "read_input",
-           "resolve_friction", "describe_friction", "detect", "check_solvable"]
+           "resolve_friction", "describe_friction", "detect", "require_contacts", "require_load"]
 
 
 def add_input_arguments(p: argparse.ArgumentParser, help: str, optional: bool = False) -> None:
@@ -80,8 +80,13 @@ def read_input(files: list[str], format_in: str | None, options: list[str]) -> C
         raise type(exc)(f"{' '.join(files)}: {exc}") from exc
 
 
-def resolve_friction(network: ContactNetwork, requested: bool | None) -> tuple[bool, dict[str, Any]]:
+def resolve_friction(network: ContactNetwork, requested: bool | None, options: list[str]
+                     ) -> tuple[bool, dict[str, Any]]:
     """The friction a command uses, and the record of why.
+
+    ``requested`` is ``--friction`` (True), ``--no-friction`` (False) or
+    neither (None); ``options`` the ``--option`` items (``mu=`` among them
+    names the command line as the source of mu).
 
     Returns
     -------
@@ -95,13 +100,15 @@ def resolve_friction(network: ContactNetwork, requested: bool | None) -> tuple[b
     used = network.resolve_friction(requested, "--friction")
     src = network.friction_source
     flag = {None: "as the input says", True: "--friction", False: "--no-friction"}[requested]
-    where = "the command line (--option mu=)" if src == "argument" else src
+    where = src
+    if src == "argument":
+        where = "the command line (--option mu=)" if "mu" in parse_options(options) else "the network's stored mu"
     if used:
         reason = f"{flag}: mu from {where}"
     elif requested is False:
         reason = flag + (f" (the input's mu from {where} is not used)" if src else "")
     else:
-        reason = f"{flag}: no friction coefficient given (--option mu=VALUE gives one)"
+        reason = "the input gives no friction coefficient; --option mu=VALUE gives one"
     mu = network.mu
     record = {"enabled": used, "requested": requested, "mu_source": src,
               "mu_min": float(mu.min()) if mu.size else None, "mu_max": float(mu.max()) if mu.size else None,
@@ -139,16 +146,20 @@ def detect(network: ContactNetwork, gap: float) -> ContactNetwork:
     return network.replace(**changes)
 
 
-def check_solvable(network: ContactNetwork, friction: bool) -> None:
-    """NetworkError when there is nothing to solve: no contacts, or no load at all."""
-    from ..assembly import load_vector
-
+def require_contacts(network: ContactNetwork) -> None:
+    """NetworkError when the network has no contacts: nothing to solve (``--detect`` finds them)."""
     if network.n_contacts == 0:
         hint = network.meta.get("contacts")
         raise NetworkError(
             f"nothing to solve: the network has no contacts{f' ({hint})' if hint else ''}; "
             "find them from the particle positions with --detect (and --detect-gap GAP)"
         )
+
+
+def require_load(network: ContactNetwork, friction: bool) -> None:
+    """NetworkError when the network carries no load: every force would be zero."""
+    from ..assembly import load_vector
+
     if not np.any(load_vector(network, friction)):
         raise NetworkError(
             "nothing to solve: the network carries no load (no particle or wall load, no gravity, no cell "

@@ -111,10 +111,11 @@ from ._input import (
     add_detect_arguments,
     add_friction_argument,
     add_input_arguments,
-    check_solvable,
     describe_friction,
     detect,
     read_input,
+    require_contacts,
+    require_load,
     resolve_friction,
 )
 
@@ -364,9 +365,10 @@ def run(args: argparse.Namespace) -> int:
     solved: dict[str, Any] | None = None
     if args.detect:
         net = detect(net, args.detect_gap)
-    friction, fric = resolve_friction(net, args.friction)
+        require_contacts(net)
+    friction, fric = resolve_friction(net, args.friction, args.option)
     if args.detect:
-        check_solvable(net, friction)
+        require_load(net, friction)
         res = solve_static(net, friction=friction)
         solved = res.summary()
         if not res.success:

@@ -37,9 +37,10 @@ from ._format import num, table
 from ._input import (
     add_friction_argument,
     add_input_arguments,
-    check_solvable,
     describe_friction,
     read_input,
+    require_contacts,
+    require_load,
     resolve_friction,
 )
 
@@ -110,8 +111,9 @@ def run(args: argparse.Namespace) -> int:
         from ..library import fig8_network
 
         net = fig8_network(nx=args.nx, ny=args.ny, seed=args.seed)
-    friction, fric = resolve_friction(net, args.friction)
-    check_solvable(net, friction)
+    require_contacts(net)
+    friction, fric = resolve_friction(net, args.friction, args.option)
+    require_load(net, friction)
     rows = compare(net, friction, args.tol, args.max_iter)
     fu = net.force_unit
     if args.json:

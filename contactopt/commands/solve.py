@@ -65,10 +65,11 @@ from ._input import (
     add_detect_arguments,
     add_friction_argument,
     add_input_arguments,
-    check_solvable,
     describe_friction,
     detect,
     read_input,
+    require_contacts,
+    require_load,
     resolve_friction,
 )
 
@@ -154,8 +155,9 @@ def run(args: argparse.Namespace) -> int:
     net = read_input(args.files, args.format_in, args.option)
     if args.detect:
         net = detect(net, args.detect_gap)
-    friction, fric = resolve_friction(net, args.friction)
-    check_solvable(net, friction)
+    require_contacts(net)
+    friction, fric = resolve_friction(net, args.friction, args.option)
+    require_load(net, friction)
     fu = net.force_unit
     options: dict[str, Any] = {}
     if args.stiffness is not None:
