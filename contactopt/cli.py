@@ -19,14 +19,11 @@ import os
 import sys
 from types import ModuleType
 
-from .errors import ContactoptError
+from .commands._format import USER_ERRORS, error_line
 
-__all__ = ["main", "build_parser", "error_line", "version"]
+__all__ = ["main", "build_parser", "version"]
 
 COMMANDS = ("demo", "solve", "analyse", "convert", "generate", "compare")
-
-USER_ERRORS = (ContactoptError, OSError, ImportError)
-"""Exceptions that are the input's or the environment's fault: exit status 2."""
 
 
 def version() -> str:
@@ -69,19 +66,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def error_line(exc: BaseException) -> str:
-    """One line naming the cause of ``exc`` and, for a missing module, the fix."""
-    text = " ".join(str(exc).split())
-    if isinstance(exc, ModuleNotFoundError) and exc.name:
-        package = exc.name.split(".")[0]
-        text = f"{text or 'a module is missing'}; install it: python -m pip install {package}"
-    elif isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in text:
-        text = f"{exc.filename}: {text}"
-    if not isinstance(exc, USER_ERRORS):
-        text = f"internal error ({type(exc).__name__}: {text}); run with --debug for the traceback"
-    return text
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run ``contactopt`` with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
     parser = build_parser()
@@ -102,8 +86,12 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:
         if args.debug:
             raise
-        print(f"contactopt {args.command}: {error_line(exc)}", file=sys.stderr)
-        return 2 if isinstance(exc, USER_ERRORS) else 1
+        if isinstance(exc, USER_ERRORS):
+            print(f"contactopt {args.command}: {error_line(exc)}", file=sys.stderr)
+            return 2
+        print(f"contactopt {args.command}: internal error ({type(exc).__name__}: {error_line(exc)}); "
+              "run with --debug for the traceback", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,4 +1,4 @@
-"""Number and table formatting shared by the commands' text output."""
+"""Number, table and error formatting shared by the commands' text output."""
 
 from __future__ import annotations
 
@@ -6,7 +6,12 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["num", "table"]
+from ..errors import ContactoptError
+
+__all__ = ["num", "table", "error_line", "USER_ERRORS"]
+
+USER_ERRORS = (ContactoptError, OSError, ImportError)
+"""Exceptions that are the input's or the environment's fault: exit status 2."""
 
 
 def num(v: Any, spec: str = ".4g") -> str:
@@ -55,3 +60,13 @@ def table(headers: Sequence[str], rows: Sequence[Sequence[str]], right: Sequence
 
     head = line(headers)
     return "\n".join([head, "-" * len(head)] + [line(r) for r in rows])
+
+
+def error_line(exc: BaseException) -> str:
+    """One line naming the cause of ``exc`` (its message, else its type) and, for a missing module, the fix."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if isinstance(exc, ModuleNotFoundError) and exc.name:
+        text = f"{text}; install it: python -m pip install {exc.name.split('.')[0]}"
+    elif isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in text:
+        text = f"{exc.filename}: {text}"
+    return text

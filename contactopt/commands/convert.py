@@ -28,8 +28,12 @@ HELP = "convert a network file (or a DEM export folder) to another format"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from ..io import FORMATS
+
+    writable = ", ".join(sorted(k for k, f in FORMATS.items() if f.writer is not None))
     add_input_arguments(p, "input file(s) or folder, then the output path")
-    p.add_argument("--to", dest="format_out", default=None, help="output format (default: from OUT's suffix)")
+    p.add_argument("--to", dest="format_out", default=None, metavar="FORMAT",
+                   help=f"output format, one of {writable} (default: from OUT's suffix)")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
 
 

@@ -59,8 +59,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from ..cli import error_line
-from ._format import num
+from ._format import error_line, num
 from ._input import (
     add_detect_arguments,
     add_friction_argument,
