@@ -123,7 +123,6 @@ class _Progress:
             print(f"  iteration {info['iteration']}: residual {info['residual']:.3e} <N>", file=sys.stderr, flush=True)
 
 
-
 OPTIONAL_ERRORS = (ValueError, ImportError, MemoryError, ArithmeticError, RuntimeError)
 """What an optional report may raise: it then reads "unavailable (why)"."""
 
