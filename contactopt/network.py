@@ -636,7 +636,7 @@ class ContactNetwork:
             why = ("its mu is 0 on every contact" if not np.any(self.mu > 0)
                    else f"its mu came from no source ({self.meta.get('mu_source')})")
             raise OptionError(
-                f"{caller}: friction=True but the network{where} has no friction coefficient: {why}. Give it to "
+                f"{caller}: friction=True (--friction) but the network{where} has no friction coefficient: {why}. Give it to "
                 "the reader: contactopt.read(path, mu=0.4) (command line: --option mu=0.4), or mu= when building "
                 "the network"
             )
