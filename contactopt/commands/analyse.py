@@ -85,6 +85,7 @@ import argparse
 import json
 import math
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -230,7 +231,7 @@ def write_figures(network: ContactNetwork, report: dict[str, Any], folder: str |
     fits = [f for f in fits if f.defined]
     for scale in ("linlog", "loglog"):
         ax = cp.plot_distribution({"contacts": smp}, scale=scale, fits={"contacts": fits},
-                                  title=f"P(N/<N>), <N> = {num(smp.mean_force)} {network.force_unit}")
+                                  title=f"P(N/⟨N⟩), ⟨N⟩ = {num(smp.mean_force)} {network.force_unit}")
         paths.append(cp.save_figure(ax, out / f"distribution_{scale}.{fmt}"))
     curve = shear_contribution(network, volume=opts["volume"], exclude_walls=opts["exclude_walls"],
                                floor=opts["floor"])
@@ -316,6 +317,8 @@ def format_report(rep: dict[str, Any]) -> str:
     for name in ("exponential_tail", "power_law", "mueth", "two_branch"):
         if f[name]["message"]:
             row(f"  note ({name})", f[name]["message"])
+    for msg in dict.fromkeys([*s.get("warnings", []), *(w for fit in f.values() for w in fit.get("warnings", []))]):
+        L.append(f"  WARNING: {msg}")
     mc = rep["model_comparison"]
     row("model comparison", f"{mc['message']}  [{mc['criterion']}]")
     row("  delta AIC", ", ".join(f"{k} {num(v, '.1f')}" for k, v in mc["delta_aic"].items()))
@@ -379,9 +382,11 @@ def run(args: argparse.Namespace) -> int:
         raise NetworkError(f"{name}: the network carries no contact forces to analyse; compute them with "
                            f"contactopt solve {name} --out FORCES.npz and analyse FORCES.npz"
                            + ("" if net.n_contacts else ", or pass --detect to find the contacts and solve them"))
-    rep = analyse_network(net, xi=args.xi, exclude_walls=args.exclude_walls, floor=args.floor,
-                          x_min=args.x_min, n_boot=args.n_boot, seed=args.seed, volume=_volume(args.volume),
-                          friction=friction)
+    with warnings.catch_warnings():  # the fits' warnings are recorded in the report and printed with it
+        warnings.simplefilter("ignore", UserWarning)
+        rep = analyse_network(net, xi=args.xi, exclude_walls=args.exclude_walls, floor=args.floor,
+                              x_min=args.x_min, n_boot=args.n_boot, seed=args.seed, volume=_volume(args.volume),
+                              friction=friction)
     rep = {"file": name, "friction": fric, "detected": bool(args.detect), "solve": solved, **rep}
     rep["figures"] = write_figures(net, rep, args.figures, args.figure_format) if args.figures else []
     if args.json:

@@ -18,7 +18,8 @@ periods), as ``DIR/PROTOCOL-STEP.npz``.
 ``--json`` prints one object with the keys ``protocol``, ``engine``, ``seed``,
 ``status`` (static, max_steps, sheared, interrupted, stopped), ``steps``,
 ``static_check`` (``ke_ratio``, ``residual``, ``ke_met``, ``force_met``,
-``ke_tol``, ``force_tol``), ``network`` (``n_particles``, ``n_contacts``,
+``ke_tol``, ``force_tol``, ``z`` and ``warning``: why a state that meets the rule is still no packing, or
+null), ``network`` (``n_particles``, ``n_contacts``,
 ``dim``), ``records`` (number of networks recorded on the way) and ``out``.
 Exit status 0 on success, 130 when interrupted, 2 on a bad option.
 """
@@ -116,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
         "protocol": args.protocol, "engine": args.engine, "seed": args.seed, "status": res.status,
         "steps": res.state.step,
         "static_check": {"ke_ratio": chk.ke_ratio, "residual": chk.residual, "ke_met": chk.ke_met,
-                         "force_met": chk.force_met, "ke_tol": chk.ke_tol, "force_tol": chk.force_tol},
+                         "force_met": chk.force_met, "ke_tol": chk.ke_tol, "force_tol": chk.force_tol,
+                         "z": chk.z, "warning": chk.warning or None},
         "network": {"n_particles": net.n_particles, "n_contacts": net.n_contacts, "dim": net.dim},
         "records": len(res.records), "out": str(written),
     }
