@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from contactopt import library
-from contactopt.errors import OptionError
+from contactopt.errors import NetworkError, OptionError
 from contactopt.static import StaticProblem, Status, check_certificate, cvxpy_, highs_, nnls_, osqp_, solve_static
 from contactopt.static.cones import linear_rows
 
@@ -43,8 +43,8 @@ def test_osqp_lifted_nnls_round_trip(friction):
 
 
 def test_osqp_feasibility_is_solved_as_min_norm():
-    res = solve_static(library.disk_four_walls(), "feasibility", "osqp")
-    ref = solve_static(library.disk_four_walls(), "min_norm", "clarabel")
+    res = solve_static(library.disk_four_walls(), "feasibility", "osqp", friction=False)
+    ref = solve_static(library.disk_four_walls(), "min_norm", "clarabel", friction=False)
     assert res.info["objective_used"] == "min_norm"
     assert res.status is Status.SOLVED
     # an interior-point optimum is accurate to ~sqrt(gap tolerance) in r (Clarabel: 2.4e-5 here)
@@ -86,12 +86,12 @@ def test_highs_refuses_qps_and_3d_cones():
 
 def test_highs_objective_option():
     net = library.three_disks_in_box()
-    res = solve_static(net, "feasibility", "highs")
+    res = solve_static(net, "feasibility", "highs", friction=False)
     assert np.isclose(res.info["objective"], res.r_scaled.sum())
-    res0 = solve_static(net, "feasibility", "highs", options={"objective": "zero"})
+    res0 = solve_static(net, "feasibility", "highs", options={"objective": "zero"}, friction=False)
     assert res0.status is Status.SOLVED and res0.info["objective_used"] == "zero"
     with pytest.raises(OptionError, match="objective='least'.*sum_normal"):
-        solve_static(net, "feasibility", "highs", options={"objective": "least"})
+        solve_static(net, "feasibility", "highs", options={"objective": "least"}, friction=False)
 
 
 def test_scipy_nnls_refusals():
@@ -111,7 +111,7 @@ def test_scipy_nnls_refusals():
 
 def test_cvxpy_solver_option():
     with pytest.raises(OptionError, match="solver='NOPE' is not available"):
-        solve_static(library.disk_in_corner(), "min_norm", "cvxpy", options={"solver": "nope"})
+        solve_static(library.disk_in_corner(), "min_norm", "cvxpy", options={"solver": "nope"}, friction=False)
     with pytest.raises(OptionError, match="cannot take 3D Coulomb"):
         solve_static(library.sphere_in_corner(), "min_norm", "cvxpy", friction=True, options={"solver": "OSQP"})
 
@@ -180,13 +180,13 @@ def test_callback_stop(method, formulation):
         seen.append(state["iteration"])
         raise StopIteration
 
-    res = solve_static(library.three_disks_in_box(), formulation, method, callback=cb)
+    res = solve_static(library.three_disks_in_box(), formulation, method, callback=cb, friction=False)
     assert res.status is Status.STOPPED and seen
 
 
 def test_unknown_option_lists_valid_ones():
     with pytest.raises(OptionError, match="unknown option.*eps.*polishing"):
-        solve_static(library.disk_in_corner(), "min_norm", "osqp", options={"warm": True})
+        solve_static(library.disk_in_corner(), "min_norm", "osqp", options={"warm": True}, friction=False)
     assert set(osqp_.OPTIONS) >= {"eps", "polishing"}
     assert "solver" in cvxpy_.OPTIONS
 
@@ -252,5 +252,5 @@ def test_min_compliance_tangential_stiffness():
     assert weighted[0] >= weighted[1] * (1 - 1e-6) >= weighted[2] * (1 - 1e-6) ** 2
     # and the selection does move (h = 3 here: by 2.5 % of the largest force)
     assert np.abs(selected[0] - selected[2]).max() > 1e-2 * np.abs(selected[0]).max()
-    with pytest.raises(Exception, match="tangential_stiffness: given without stiffness"):
+    with pytest.raises(NetworkError, match="tangential_stiffness: given without stiffness"):
         solve_static(net, "min_compliance", "clarabel", friction=True, options={"tangential_stiffness": k})

@@ -51,7 +51,7 @@ def _rectangle_expected(net: ContactNetwork, P: float, Q: float) -> tuple[np.nda
 
 
 def test_disk_in_corner_is_determinate():
-    lo, hi = force_bounds(library.disk_in_corner())
+    lo, hi = force_bounds(library.disk_in_corner(), friction=False)
     np.testing.assert_allclose(lo, 2 ** -0.5, atol=1e-9)
     np.testing.assert_allclose(hi, 2 ** -0.5, atol=1e-9)
 
@@ -60,7 +60,7 @@ def test_disk_in_corner_is_determinate():
 def test_rectangle_bounds_by_hand(method):
     P, Q = 2.0, 1.0
     net = rectangle_network(P, Q)
-    b = force_bounds(net, method=method)
+    b = force_bounds(net, method=method, friction=False)
     lo_x, hi_x = _rectangle_expected(net, P, Q)
     tol = 1e-9 if method == "highs" else 1e-6
     np.testing.assert_allclose(b.lo, lo_x, atol=tol * 10)
@@ -71,7 +71,7 @@ def test_rectangle_bounds_by_hand(method):
 @pytest.mark.parametrize("method", ["highs", "clarabel"])
 def test_fixed_walls_on_opposite_sides_give_inf(method):
     net = library.disk_four_walls()
-    b = force_bounds(net, method=method)
+    b = force_bounds(net, method=method, friction=False)
     lo, hi = b
     assert np.all(np.isinf(hi)) and b.report.unbounded.all()
     assert b.report.status is Status.SOLVED  # a result, not a failure
@@ -81,7 +81,7 @@ def test_fixed_walls_on_opposite_sides_give_inf(method):
 
 def test_three_disks_in_box_only_the_horizontal_chain_is_unbounded():
     net = library.three_disks_in_box()
-    lo, hi = force_bounds(net)
+    lo, hi = force_bounds(net, friction=False)
     horizontal = np.abs(net.normals[:, 0]) > 0.99
     assert np.all(np.isinf(hi[horizontal])) and np.all(np.isfinite(hi[~horizontal]))
     # the top disk's two contacts are determinate: N = 1 / (2 cos 30)
@@ -160,20 +160,18 @@ def test_bad_arguments():
     with pytest.raises(OptionError, match="unknown method 'simplex'; available: auto, highs, clarabel"):
         force_bounds(net, method="simplex")
     with pytest.raises(OptionError, match="contact index 5 out of range; the network has 2 contacts"):
-        force_bounds(net, contacts=[0, 5])
+        force_bounds(net, contacts=[0, 5], friction=False)
     with pytest.raises(OptionError, match="3D Coulomb cones need method 'clarabel'"):
         force_bounds(library.sphere_in_corner(), friction=True, method="highs")
     with pytest.raises(OptionError, match=r"mask has shape \(3,\); expected \(2,\)"):
-        force_bounds(net, contacts=np.ones(3, dtype=bool))
+        force_bounds(net, contacts=np.ones(3, dtype=bool), friction=False)
 
 
 def test_top_level_export():
     import contactopt
 
-    fb = getattr(contactopt, "force_bounds", None)
-    if fb is None:
-        pytest.skip("contactopt.force_bounds is not exported yet (the main developer adds it to __init__)")
-    lo, hi = fb(library.disk_four_walls())
+    assert contactopt.force_bounds is force_bounds and "force_bounds" in contactopt.__all__
+    lo, hi = contactopt.force_bounds(library.disk_four_walls(), friction=False)
     assert np.all(np.isinf(hi)) and lo[0] == pytest.approx(1.0)
 
 

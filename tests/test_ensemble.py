@@ -42,7 +42,7 @@ def _contact(net: ContactNetwork, wall: str) -> int:
 def test_rectangle_marginals_are_uniform():
     P, Q = 2.0, 1.0
     net = rectangle_network(P, Q)
-    ens = sample_forces(net, n_samples=3000, seed=7)
+    ens = sample_forces(net, n_samples=3000, seed=7, friction=False)
     assert ens.dimension == 2 and not ens.fixed.any()
     assert ens.acceptance == 1.0
     a = ens.normal[:, _contact(net, "top")]
@@ -60,7 +60,7 @@ def test_simplex_marginal_and_admissibility():
     """n = 3: (a_1, a_2, a_3) is uniform on the simplex sum = P, so a_1 / P ~ Beta(1, 2)."""
     P, Q = 3.0, 2.0
     net = rectangle_network(P, Q, n=3)
-    ens = sample_forces(net, n_samples=2000, seed=4)
+    ens = sample_forces(net, n_samples=2000, seed=4, friction=False)
     assert ens.dimension == 4 == self_stress(net).h
     p = StaticProblem.from_network(net)
     for r in ens.samples[::50]:
@@ -88,9 +88,9 @@ def test_friction_2d_samples_are_admissible():
 
 def test_seeded():
     net = rectangle_network()
-    a = sample_forces(net, n_samples=50, seed=11)
-    b = sample_forces(net, n_samples=50, seed=11)
-    c = sample_forces(net, n_samples=50, seed=12)
+    a = sample_forces(net, n_samples=50, seed=11, friction=False)
+    b = sample_forces(net, n_samples=50, seed=11, friction=False)
+    c = sample_forces(net, n_samples=50, seed=12, friction=False)
     np.testing.assert_array_equal(a.samples, b.samples)
     assert not np.allclose(a.samples, c.samples)
 
@@ -108,7 +108,7 @@ def test_contacts_forced_to_zero_are_fixed():
 
 def test_unbounded_set_is_refused_with_advice():
     with pytest.raises(NetworkError, match="unbounded.*load.*wall instead of fixing it"):
-        sample_forces(library.disk_four_walls())
+        sample_forces(library.disk_four_walls(), friction=False)
 
 
 def test_refusals():

@@ -15,9 +15,10 @@ feasible by construction):
 * properties (hypothesis): scaling the loads scales the minimum-norm forces,
   rotating the whole system leaves them unchanged.
 
-The transfer relaxation is another module; its tests here skip (with the
-reason) only while ``solve_static(method="transfer")`` raises
-OptionError/ImportError.
+``friction=True`` on a case whose mu is 0 everywhere solves the frictional
+problem (cones reduced to rays, rotation DOFs kept) through a prebuilt
+:class:`StaticProblem`: ``solve_static(network, friction=True)`` refuses a
+network without a friction coefficient.
 """
 
 from __future__ import annotations
@@ -31,8 +32,7 @@ from hypothesis import strategies as st
 
 from contactopt import ContactNetwork, Wall, library
 from contactopt.assembly import dof_map, equilibrium_matrix, load_vector
-from contactopt.errors import OptionError
-from contactopt.static import StaticResult, Status, solve_static
+from contactopt.static import StaticProblem, StaticResult, Status, solve_static
 from contactopt.static.bounds import force_bounds
 from contactopt.static.nullspace import self_stress
 
@@ -69,14 +69,11 @@ def methods(formulation: str, dim: int, friction: bool) -> list[str]:
 
 
 def solve(net: ContactNetwork, formulation: str, method: str, friction: bool, **kw: Any) -> StaticResult:
-    """solve_static, skipping only a transfer relaxation that is not there yet."""
+    """solve_static with the friction stated (a prebuilt problem for the mu = 0 frictional cases)."""
     if method == "transfer":
         kw.setdefault("max_iter", TRANSFER_MAX_ITER)
-        try:
-            return solve_static(net, formulation, method, friction=friction, tol=TOL, **kw)
-        except (OptionError, ImportError) as exc:
-            pytest.skip(f"transfer relaxation not available: {exc}")
-    return solve_static(net, formulation, method, friction=friction, tol=TOL, **kw)
+    target = StaticProblem.from_network(net, True) if friction and net.friction_source is None else net
+    return solve_static(target, formulation, method, friction=friction, tol=TOL, **kw)
 
 
 def _params(feasible: bool) -> list[Any]:
@@ -140,7 +137,7 @@ def test_feasible_random_networks_reach_equilibrium(seed, dim, friction, formula
     net = random_case(seed, dim, friction)
     for method in methods(formulation, dim, friction):
         if method == "transfer":
-            continue  # below, with its own skip
+            continue  # test_transfer_on_random_networks
         assert_solved(solve(net, formulation, method, friction))
 
 
@@ -486,8 +483,8 @@ def test_property_rigid_rotation_leaves_forces_unchanged(seed, angle, dim, frict
 @given(seed=st.integers(0, 50), angle=st.floats(-np.pi, np.pi))
 def test_property_rotation_leaves_the_lp_bounds_unchanged(seed, angle):
     net = _fixed_wall_case(seed, 2, False)
-    lo, hi = force_bounds(net)
-    lo2, hi2 = force_bounds(_rotated(net, _rotation(2, angle, seed)))
+    lo, hi = force_bounds(net, friction=False)
+    lo2, hi2 = force_bounds(_rotated(net, _rotation(2, angle, seed)), friction=False)
     np.testing.assert_array_equal(np.isinf(hi), np.isinf(hi2))
     np.testing.assert_allclose(lo2, lo, atol=1e-6)
     np.testing.assert_allclose(hi2[np.isfinite(hi)], hi[np.isfinite(hi)], atol=1e-6)
@@ -534,7 +531,7 @@ def test_fig8_lattice_nnls_qps_and_transfer():
     qps = {m: solve(net, "nnls", m, False) for m in ("clarabel", "osqp", "scipy_nnls")}
     for res in qps.values():
         assert_solved(res)
-    lo, hi = force_bounds(net)
+    lo, hi = force_bounds(net, friction=False)
     for res in qps.values():
         assert np.all(res.normal >= lo - 1e-5 * res.mean_normal) and np.all(res.normal <= hi + 1e-5 * res.mean_normal)
     transfer = solve(net, "nnls", "transfer", False)

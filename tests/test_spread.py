@@ -33,7 +33,7 @@ def test_hyperstatic_lattice_spreads_inside_the_bounds():
 
 
 def test_isostatic_case_has_no_spread():
-    rep = transfer_spread(disk_in_corner(), n_starts=3)
+    rep = transfer_spread(disk_in_corner(), n_starts=3, friction=False)
     assert rep.converged.all()
     assert rep.spread.max() <= 1e-7 * rep.mean_normal
     np.testing.assert_allclose(rep.run_lo, 2 ** -0.5, atol=1e-7)

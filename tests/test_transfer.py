@@ -100,8 +100,8 @@ def test_same_residual_as_clarabel_nnls(method: str, name: str, net: ContactNetw
 @pytest.mark.parametrize("method", METHODS)
 def test_infeasible_nnls_value_matches_clarabel(method: str):
     net = sphere_pyramid()  # frictionless: no equilibrium
-    res = solve_static(net, method=method, tol=1e-8)
-    ref = solve_static(net, method="clarabel", tol=1e-8)
+    res = solve_static(net, method=method, tol=1e-8, friction=False)
+    ref = solve_static(net, method="clarabel", tol=1e-8, friction=False)
     assert res.status is Status.INFEASIBLE
     assert res.residual_norm() == pytest.approx(ref.residual_norm(), rel=1e-5)
 
@@ -110,8 +110,8 @@ def test_infeasible_nnls_value_matches_clarabel(method: str):
 @pytest.mark.parametrize("make", [disk_in_corner, sphere_in_corner])
 def test_isostatic_same_forces_as_clarabel(method: str, make):
     net = make()
-    res = solve_static(net, method=method, tol=1e-10)
-    ref = solve_static(net, method="clarabel", formulation="feasibility", tol=1e-10)
+    res = solve_static(net, method=method, tol=1e-10, friction=False)
+    ref = solve_static(net, method="clarabel", formulation="feasibility", tol=1e-10, friction=False)
     assert res.status is Status.SOLVED
     np.testing.assert_allclose(res.r, ref.r, atol=1e-8)
 
@@ -126,7 +126,9 @@ INFEASIBLE = [("disk_on_slope", disk_on_slope, False), ("disk_on_slope_mu", lamb
 @pytest.mark.parametrize("name, make, friction", INFEASIBLE, ids=[c[0] for c in INFEASIBLE])
 def test_infeasible_cases_give_verified_mechanism(method: str, name: str, make, friction: bool):
     net = make()
-    res = solve_static(net, method=method, friction=friction, tol=1e-8)
+    # a prebuilt problem: hole_in_load_path has mu = 0, whose frictional problem (cones reduced to
+    # rays, rotations kept) solve_static(net, friction=True) refuses
+    res = solve_static(StaticProblem.from_network(net, friction), method=method, friction=friction, tol=1e-8)
     assert res.status is Status.INFEASIBLE, res.message
     mech = res.mechanism
     assert mech is not None and mech.moving_particles.size > 0
@@ -272,9 +274,9 @@ def test_accel_needs_fewer_sweeps():
 def test_option_errors_name_the_problem():
     net = disk_in_corner()
     with pytest.raises(OptionError, match="order.*natural, reversed, random, coloring.*'zigzag'"):
-        solve_static(net, method="transfer", options={"order": "zigzag"})
+        solve_static(net, method="transfer", options={"order": "zigzag"}, friction=False)
     with pytest.raises(OptionError, match=r"shape \(2, 1\).*\(3, 1\)"):
-        solve_static(net, method="transfer", options={"initial": np.ones((3, 1))})
+        solve_static(net, method="transfer", options={"initial": np.ones((3, 1))}, friction=False)
     with pytest.raises(OptionError, match="'zeros', an \\(n_c, m\\) array or a StaticResult"):
         solve_static(net, method="transfer", options={"initial": "ones"})
     with pytest.raises(OptionError, match="'stop' must be 'residual' or 'step'"):

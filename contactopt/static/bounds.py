@@ -75,7 +75,7 @@ from ..errors import OptionError
 from ..network import ContactNetwork
 from ..structure import _quiet_fd
 from .cones import is_polyhedral, linear_rows
-from .problem import StaticProblem
+from .problem import StaticProblem, static_problem
 from .result import Status
 
 __all__ = ["force_bounds", "ForceBounds", "BoundsReport", "BOUND_METHODS"]
@@ -123,6 +123,10 @@ class BoundsReport:
     solutions : dict
         When asked for (``keep_solutions=True``): ``(contact, "min"|"max") ->``
         the bound-achieving reactions (n_c, m) in newtons.
+    friction : bool
+        Whether the admissible set has Coulomb cones.
+    friction_source : str or None
+        Where the friction coefficients came from (None when frictionless).
     """
 
     status: Status
@@ -138,6 +142,8 @@ class BoundsReport:
     solve_time: float
     f_ref: float
     solutions: dict[tuple[int, str], NDArray[np.float64]] = field(default_factory=dict)
+    friction: bool = False
+    friction_source: str | None = None
 
     def __str__(self) -> str:
         return (f"force bounds ({self.method}): {self.status.value}; {self.contacts.size} contacts, "
@@ -296,7 +302,7 @@ class _ClarabelBounds:
 def force_bounds(
     network: ContactNetwork | StaticProblem,
     contacts: ArrayLike | None = None,
-    friction: bool = False,
+    friction: bool | None = None,
     method: str = "auto",
     tol: float = 1e-7,
     keep_solutions: bool = False,
@@ -309,8 +315,12 @@ def force_bounds(
         The network with its loads, or a prebuilt problem (which fixes ``friction``).
     contacts : array_like of int or bool mask, optional
         Contacts to bound (default all); the others are nan.
-    friction : bool
-        Coulomb cones with the network's ``mu`` (LP in 2D, SOCP in 3D).
+    friction : bool or None
+        None (default): as the network says, Coulomb cones when its ``mu > 0``
+        came from a source, frictionless otherwise
+        (:func:`contactopt.static.problem.static_problem`); True on a network
+        without a friction coefficient raises :class:`OptionError`. A prebuilt
+        problem fixes it. Frictional: an LP in 2D, an SOCP in 3D.
     method : {"auto", "highs", "clarabel"}
         See the module docstring; ``"highs"`` needs polyhedral cones.
     tol : float
@@ -342,17 +352,17 @@ def force_bounds(
     Examples
     --------
     >>> from contactopt.library import disk_in_corner, disk_four_walls
-    >>> lo, hi = force_bounds(disk_in_corner())
+    >>> lo, hi = force_bounds(disk_in_corner(), friction=False)
     >>> bool(abs(lo[0] - 2 ** -0.5) < 1e-9 and abs(hi[0] - 2 ** -0.5) < 1e-9)
     True
-    >>> lo, hi = force_bounds(disk_four_walls())   # fixed walls on opposite sides
+    >>> lo, hi = force_bounds(disk_four_walls(), friction=False)   # fixed walls on opposite sides
     >>> hi.tolist()
     [inf, inf, inf, inf]
     """
     if method not in BOUND_METHODS:
         raise OptionError(f"force_bounds: unknown method {method!r}; available: {', '.join(BOUND_METHODS)}")
     t0 = time.perf_counter()
-    problem = network if isinstance(network, StaticProblem) else StaticProblem.from_network(network, friction)
+    problem = static_problem(network, friction, "force_bounds")
     n_c, m = problem.n_contacts, problem.m
     if method == "auto":
         method = "highs" if is_polyhedral(problem) and n_c * m <= HIGHS_AUTO_LIMIT else "clarabel"
@@ -383,7 +393,8 @@ def force_bounds(
                    else f"the feasibility solve failed ({kind}); bounds not computed")
         warnings.warn(f"force_bounds: {message}", RuntimeWarning, stacklevel=2)
         report = BoundsReport(status, message, method, sel, unbounded, sel.copy(), n_solves, 0, iters,
-                              build, time.perf_counter() - t1, problem.f_ref)
+                              build, time.perf_counter() - t1, problem.f_ref, friction=problem.friction,
+                              friction_source=problem.friction_source)
         return ForceBounds(lo, hi, report)
     note(x)
     for a in sel:
@@ -422,7 +433,7 @@ def force_bounds(
                "self-stress: fixed walls on opposite sides)" if fail.size == 0
                else f"{fail.size} contact bound solve(s) failed: contacts {fail[:10].tolist()}")
     report = BoundsReport(status, message, method, sel, unbounded, fail, n_solves, n_short, iters, build, solve,
-                          problem.f_ref, solutions)
+                          problem.f_ref, solutions, friction=problem.friction, friction_source=problem.friction_source)
     return ForceBounds(lo * problem.f_ref, hi * problem.f_ref, report)
 
 

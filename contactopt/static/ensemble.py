@@ -60,7 +60,7 @@ from ..errors import NetworkError, OptionError
 from ..network import ContactNetwork
 from .bounds import ZERO_TOL, force_bounds
 from .cones import is_polyhedral, linear_rows
-from .problem import StaticProblem
+from .problem import StaticProblem, static_problem
 from .result import Status
 
 __all__ = ["Ensemble", "sample_forces", "autocorrelation_time", "MAX_FREE"]
@@ -190,7 +190,7 @@ def _row_max(E: sp.csr_matrix, e: NDArray[np.float64], G: sp.csr_matrix, i: int)
 def sample_forces(
     network: ContactNetwork | StaticProblem,
     n_samples: int = 1000,
-    friction: bool = False,
+    friction: bool | None = None,
     seed: int = 0,
     thin: int | None = None,
     burn_in: int | None = None,
@@ -202,8 +202,13 @@ def sample_forces(
     network : ContactNetwork or StaticProblem
     n_samples : int
         Samples kept.
-    friction : bool
-        2D Coulomb cones (polyhedral); frictionless by default.
+    friction : bool or None
+        None (default): as the network says, Coulomb cones when its ``mu > 0``
+        came from a source, frictionless otherwise
+        (:func:`contactopt.static.problem.static_problem`); True on a network
+        without a friction coefficient raises :class:`OptionError`. A prebuilt
+        problem fixes it.
+        Frictional: 2D Coulomb cones only (polyhedral).
     seed : int
         Seed of the direction and step draws.
     thin : int, optional
@@ -235,7 +240,7 @@ def sample_forces(
     A disk in a corner is isostatic: the set is one point.
 
     >>> from contactopt.library import disk_in_corner
-    >>> ens = sample_forces(disk_in_corner(), n_samples=3)
+    >>> ens = sample_forces(disk_in_corner(), n_samples=3, friction=False)
     >>> ens.dimension, ens.samples.shape
     (0, (3, 2, 1))
 
@@ -251,10 +256,10 @@ def sample_forces(
     for name, val in (("thin", thin), ("burn_in", burn_in)):
         if val is not None and val < (1 if name == "thin" else 0):
             raise OptionError(f"sample_forces: {name} must be >= {1 if name == 'thin' else 0}, got {val}")
-    problem = network if isinstance(network, StaticProblem) else StaticProblem.from_network(network, friction)
+    problem = static_problem(network, friction, "sample_forces")
     if not is_polyhedral(problem):
         raise OptionError("sample_forces: 3D Coulomb cones are not polyhedral; hit-and-run here samples the "
-                          "frictionless or 2D frictional admissible set")
+                          "frictionless or 2D frictional admissible set (friction=False for the frictionless one)")
     n_c, m = problem.n_contacts, problem.m
     with warnings.catch_warnings():  # an empty set is raised below with its own message
         warnings.simplefilter("ignore", RuntimeWarning)

@@ -33,10 +33,10 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from ..assembly import DofMap, dof_map, equilibrium_matrix, load_vector
-from ..errors import NetworkError
+from ..errors import NetworkError, OptionError
 from ..network import ContactNetwork
 
-__all__ = ["StaticProblem"]
+__all__ = ["StaticProblem", "static_problem"]
 
 
 def _stiffness(value: ArrayLike, n_c: int, name: str, symbol: str) -> NDArray[np.float64]:
@@ -74,6 +74,10 @@ class StaticProblem:
         to a mean normal compliance of 1 (only the ratios select).
     network : ContactNetwork or None
         The network the problem was built from.
+    friction_source : str or None
+        Where the friction coefficients of a frictional problem came from
+        (:attr:`ContactNetwork.friction_source`: a file, a parameter file,
+        ``"argument"``); None for a frictionless problem.
     """
 
     H: sp.csr_matrix
@@ -85,6 +89,7 @@ class StaticProblem:
     group: NDArray[np.int64]
     compliance: NDArray[np.float64] | None = None
     network: ContactNetwork | None = None
+    friction_source: str | None = None
     _col_norm2: NDArray[np.float64] | None = field(default=None, repr=False)
 
     @classmethod
@@ -136,9 +141,10 @@ class StaticProblem:
             per = np.column_stack([k] + [kt] * (m - 1))
             comp = (f_ref / per).ravel()  # compliance in (length / f_ref)
             comp = comp / float(np.mean(f_ref / k))  # only the ratios matter for the selection
+        source = (network.friction_source or str(network.meta.get("mu_source", "argument"))) if friction else None
         return cls(
             H=Hs.tocsr(), F=Fs / f_ref, m=m, mu=network.mu.copy(),
-            f_ref=f_ref, dofs=dofs, group=group, compliance=comp, network=network,
+            f_ref=f_ref, dofs=dofs, group=group, compliance=comp, network=network, friction_source=source,
         )
 
     # ------------------------------------------------------------------ sizes
@@ -229,3 +235,44 @@ class StaticProblem:
         if self.m == 1:
             return np.maximum(0.0, -U[:, 0])
         return np.maximum(0.0, self.mu * np.linalg.norm(U[:, 1:], axis=1) - U[:, 0])
+
+
+def static_problem(
+    network: ContactNetwork | StaticProblem,
+    friction: bool | None,
+    caller: str,
+    stiffness: ArrayLike | None = None,
+    f_ref: float | None = None,
+    tangential_stiffness: ArrayLike | None = None,
+) -> StaticProblem:
+    """The problem a public entry point solves, with the friction it resolves.
+
+    Parameters
+    ----------
+    network : ContactNetwork or StaticProblem
+        A network, or a prebuilt problem (which fixes the friction).
+    friction : bool or None
+        None: as the network says (:meth:`ContactNetwork.resolve_friction`:
+        Coulomb cones when its ``mu > 0`` came from a source, frictionless
+        otherwise). True on a network without a source of ``mu`` raises.
+    caller : str
+        Name of the entry point, for messages.
+    stiffness, f_ref, tangential_stiffness
+        As in :meth:`StaticProblem.from_network` (ignored for a prebuilt problem).
+
+    Raises
+    ------
+    OptionError
+        ``friction=True`` on a network with no friction coefficient (the
+        message names the reader's ``mu=`` option), or a ``friction`` that
+        contradicts a prebuilt problem.
+    """
+    if isinstance(network, StaticProblem):
+        if friction is not None and bool(friction) != network.friction:
+            have = "frictional" if network.friction else "frictionless"
+            raise OptionError(f"{caller}: friction={friction} but the prebuilt StaticProblem is {have}; pass "
+                              "friction=None (the problem fixes it) or build the problem with the friction wanted")
+        return network
+    use = network.resolve_friction(friction, caller)
+    return StaticProblem.from_network(network, use, stiffness=stiffness, f_ref=f_ref,
+                                      tangential_stiffness=tangential_stiffness)

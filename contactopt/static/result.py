@@ -120,6 +120,11 @@ class StaticResult:
         The requested tolerance on :meth:`equilibrium_residual`.
     info : dict
         Backend extras (e.g. the transfer relaxation's last step size).
+    r_source : str
+        The solver that produced :attr:`r`: ``method`` itself, or
+        ``"clarabel_nnls"`` when the method's forces were replaced by the
+        certificate search's tight Clarabel NNLS minimiser (an infeasible
+        constrained formulation: the best-effort forces).
     """
 
     r: NDArray[np.float64]
@@ -134,6 +139,21 @@ class StaticResult:
     tol: float
     mechanism: Mechanism | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    r_source: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.r_source:
+            self.r_source = self.method
+
+    @property
+    def friction(self) -> bool:
+        """Whether the solve used Coulomb cones."""
+        return self.problem.friction
+
+    @property
+    def friction_source(self) -> str | None:
+        """Where the friction coefficients came from (None when frictionless)."""
+        return self.problem.friction_source
 
     @property
     def r_scaled(self) -> NDArray[np.float64]:
@@ -203,7 +223,9 @@ class StaticResult:
             "message": self.message,
             "method": self.method,
             "formulation": self.formulation,
+            "r_source": self.r_source,
             "friction": self.problem.friction,
+            "friction_source": self.problem.friction_source,
             "iterations": self.iterations,
             "build_time": self.build_time,
             "solve_time": self.solve_time,
@@ -228,11 +250,14 @@ class StaticResult:
         return out
 
     def __str__(self) -> str:
+        fr = f"frictional, mu from {self.friction_source}" if self.friction else "frictionless"
         s = (
-            f"{self.method}/{self.formulation}: {self.status.value} after {self.iterations} iterations "
+            f"{self.method}/{self.formulation} ({fr}): {self.status.value} after {self.iterations} iterations "
             f"({self.solve_time:.3g} s); residual {self.equilibrium_residual():.2e} <N>, "
             f"cone violation {self.cone_violation():.2e}"
         )
+        if self.r_source != self.method:
+            s += f"; forces from {self.r_source}"
         if self.mechanism is not None:
             s += f"; {self.mechanism}"
         return s

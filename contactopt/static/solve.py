@@ -25,6 +25,32 @@ Methods
 ``nnls -> transfer``, ``feasibility -> highs`` (frictionless or 2D; Clarabel
 for 3D cones), the selections -> ``clarabel``.
 
+Which admissible forces a method returns
+----------------------------------------
+A hyperstatic packing has a set of admissible forces, not one; ``nnls`` and
+``feasibility`` only ask for a member of it, and which member comes back
+depends on the method:
+
+* ``feasibility`` with ``highs``: an LP vertex. The objective ``min sum_a
+  r_a,n`` (option ``objective``) selects a vertex of least total normal
+  force, with at most ``rank(H)`` non-zero components -- an isostatic
+  sub-network carrying the load; most hyperstatic contacts get exactly zero.
+  On ``library.fig8_network(nx=60, ny=40)`` (6461 contacts, frictionless)
+  60.9 % of the normal forces are <= 1e-6 <N> against 6.3 % with Clarabel
+  feasibility (docs/static.md, "Measured alternatives").
+* ``feasibility`` with ``clarabel`` (or ``cvxpy``): a solver-dependent
+  interior point of the admissible set (objective zero: whichever point the
+  interior-point path reaches first, close to its analytic centre).
+* ``nnls`` with ``transfer``/``transfer_accel`` (and the other NNLS
+  methods): the limit of the relaxation from its start (option ``initial``,
+  default zero forces) in its sweep order; it depends on both
+  (:func:`contactopt.static.spread.transfer_spread` measures how much).
+* ``min_norm`` and ``min_compliance`` (and ``nearest``): the unique
+  minimiser of a strictly convex objective, the same for every method up to
+  ``tol``. Use these named selections when analysing force statistics such
+  as P(N): the others answer "some admissible forces", and their statistics
+  are those of the method.
+
 Tolerance
 ---------
 ``tol`` has one meaning for every method: the target of
@@ -35,8 +61,11 @@ whatever the backend said. Otherwise an infeasibility certificate is sought
 (:mod:`contactopt.static.certify`): ``infeasible`` when one verifies, else the
 backend's ``max_iter``/``numerical_error``, or ``inaccurate`` -- the message
 then says whether a static solution exists (the certificate search's tight
-NNLS reached equilibrium). The method's own result is never replaced by
-another solver's.
+NNLS reached equilibrium). The forces of an infeasible constrained
+formulation (which has no admissible forces) are the NNLS minimiser of that
+search, the best effort; :attr:`StaticResult.r_source` then says
+``"clarabel_nnls"``. In every other case ``r`` is the method's own result
+(``r_source == method``).
 """
 
 from __future__ import annotations
@@ -52,10 +81,14 @@ from numpy.typing import ArrayLike
 from ..errors import OptionError
 from ..network import ContactNetwork
 from .certify import CERT_TOL, find_mechanism
-from .problem import StaticProblem
+from .problem import StaticProblem, static_problem
 from .result import RawSolution, StaticResult, Status
 
-__all__ = ["solve_static", "FORMULATIONS", "METHODS", "default_method"]
+__all__ = ["solve_static", "FORMULATIONS", "METHODS", "default_method", "NNLS_SOURCE"]
+
+NNLS_SOURCE = "clarabel_nnls"
+"""``StaticResult.r_source`` when the forces are the certificate search's tight
+Clarabel NNLS minimiser rather than the method's own."""
 
 FORMULATIONS = ("nnls", "feasibility", "min_norm", "min_compliance", "nearest")
 
@@ -104,7 +137,7 @@ def solve_static(
     network: ContactNetwork | StaticProblem,
     formulation: str = "nnls",
     method: str | None = None,
-    friction: bool = False,
+    friction: bool | None = None,
     tol: float = 1e-6,
     max_iter: int | None = None,
     callback: Callable[[dict[str, Any]], None] | None = None,
@@ -120,9 +153,13 @@ def solve_static(
         One of :data:`FORMULATIONS` (module docstring); default ``"nnls"``.
     method : str, optional
         One of :data:`METHODS`; default :func:`default_method`.
-    friction : bool
-        Coulomb friction with the network's ``mu`` (ignored for a prebuilt
-        problem, which fixes it).
+    friction : bool or None
+        None (default): as the network says -- Coulomb cones with its ``mu``
+        when ``mu > 0`` came from a source (a file, a parameter file, an
+        argument; :attr:`ContactNetwork.friction_source`), frictionless
+        otherwise. True: Coulomb cones; an error on a network whose ``mu`` is 0
+        or came from no source. False: frictionless. A prebuilt problem fixes
+        the friction: None, or the value it was built with.
     tol : float
         Target largest per-body residual max(|f|, |tau|/R) / <N>.
     max_iter : int, optional
@@ -138,18 +175,24 @@ def solve_static(
     -------
     StaticResult
         ``.r`` (n_c, m) in newtons, ``.status``, ``.mechanism`` when infeasible,
-        and methods that recompute the residuals from the problem.
+        ``.r_source`` (the solver that produced ``r``: the method, or the
+        certificate search's NNLS for an infeasible constrained formulation),
+        ``.friction`` and ``.friction_source``, and methods that recompute the
+        residuals from the problem.
 
     Raises
     ------
     OptionError
         Unknown formulation, method or option; a method that cannot solve the
-        formulation (the message says which can).
+        formulation (the message says which can); ``friction=True`` on a
+        network without a friction coefficient (the message names the
+        reader's ``mu=`` option), or a ``friction`` that contradicts a
+        prebuilt problem.
 
     Examples
     --------
     >>> from contactopt.library import disk_in_corner
-    >>> res = solve_static(disk_in_corner(), method="clarabel", formulation="feasibility")
+    >>> res = solve_static(disk_in_corner(), method="clarabel", formulation="feasibility", friction=False)
     >>> res.status.value, round(float(res.r[0, 0]), 6)
     ('solved', 0.707107)
     """
@@ -159,12 +202,8 @@ def solve_static(
         raise OptionError(f"solve_static: tol must be a positive number, got {tol}")
     opts = dict(options or {})
     t0 = time.perf_counter()
-    if isinstance(network, StaticProblem):
-        problem = network
-    else:
-        problem = StaticProblem.from_network(
-            network, friction, stiffness=opts.get("stiffness"), f_ref=opts.get("f_ref"),
-            tangential_stiffness=opts.get("tangential_stiffness"))
+    problem = static_problem(network, friction, "solve_static", stiffness=opts.get("stiffness"),
+                             f_ref=opts.get("f_ref"), tangential_stiffness=opts.get("tangential_stiffness"))
     if formulation == "min_compliance" and problem.compliance is None:
         raise OptionError("solve_static: formulation 'min_compliance' needs options={'stiffness': k_n}")
     method = default_method(formulation, problem) if method is None else method
@@ -213,6 +252,7 @@ def _finish(
 ) -> StaticResult:
     r = np.asarray(raw.r, dtype=float).ravel()
     status, message, mech = raw.status, raw.message, None
+    r_source = method
     ok = (
         np.all(np.isfinite(r))
         and problem.equilibrium_residual(r) <= tol
@@ -232,9 +272,11 @@ def _finish(
         if mech is not None:
             if r_nnls is not None and formulation != "nnls":
                 r = r_nnls  # best effort of a constrained formulation; an NNLS backend's r already is one
+                r_source = NNLS_SOURCE
             status = Status.INFEASIBLE
             message = (f"no static solution: the loads do positive work along a mechanism of "
-                       f"{mech.moving_particles.size} particles (backend said: {raw.message})")
+                       f"{mech.moving_particles.size} particles (backend said: {raw.message})"
+                       + ("; forces: the tight Clarabel NNLS minimiser" if r_source != method else ""))
         else:
             if not np.all(np.isfinite(r)):
                 status = Status.NUMERICAL_ERROR
@@ -250,5 +292,5 @@ def _finish(
     return StaticResult(
         r=R, status=status, message=message, method=method, formulation=formulation,
         iterations=raw.iterations, build_time=build, solve_time=solve, problem=problem, tol=tol,
-        mechanism=mech, info=raw.info,
+        mechanism=mech, info=raw.info, r_source=r_source,
     )

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from ..errors import OptionError
 from ..network import ContactNetwork
 from .bounds import force_bounds
-from .problem import StaticProblem
+from .problem import StaticProblem, static_problem
 from .result import Status
 from .solve import solve_static
 
@@ -147,7 +147,7 @@ def transfer_spread(
     network: ContactNetwork | StaticProblem,
     n_starts: int = 4,
     orders: tuple[str, ...] = ("natural", "reversed", "random", "coloring"),
-    friction: bool = False,
+    friction: bool | None = None,
     method: str = "transfer",
     tol: float = 1e-8,
     max_iter: int | None = None,
@@ -164,8 +164,12 @@ def transfer_spread(
         Number of starts: zero forces, then ``n_starts - 1`` random ones.
     orders : tuple of str
         Sweep orders (:mod:`contactopt.static.transfer`).
-    friction : bool
-        Coulomb friction (ignored for a prebuilt problem).
+    friction : bool or None
+        None (default): as the network says, Coulomb cones when its ``mu > 0``
+        came from a source, frictionless otherwise
+        (:func:`contactopt.static.problem.static_problem`); True on a network
+        without a friction coefficient raises :class:`OptionError`. A prebuilt
+        problem fixes it.
     method : {"transfer", "transfer_accel"}
     tol : float
         Residual tolerance of every run (``solve_static``'s ``tol``).
@@ -210,7 +214,7 @@ def transfer_spread(
         raise OptionError(f"transfer_spread: method must be 'transfer' or 'transfer_accel', got {method!r}")
     if not start_scale > 0:
         raise OptionError(f"transfer_spread: start_scale must be > 0, got {start_scale!r}")
-    problem = network if isinstance(network, StaticProblem) else StaticProblem.from_network(network, friction)
+    problem = static_problem(network, friction, "transfer_spread")
     n_c, m = problem.n_contacts, problem.m
     rng = np.random.default_rng(seed)
     starts: list[tuple[str, Any]] = [("zeros", "zeros")]
