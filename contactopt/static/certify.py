@@ -8,9 +8,9 @@ positive work. :func:`check_certificate` verifies those two conditions for any
 candidate ``v`` from the problem alone; :func:`find_mechanism` takes the
 residual of a best-effort solution; if it does not verify, for polyhedral cones
 (frictionless, 2D friction) it solves the exact Farkas LP with HiGHS, and
-otherwise the NNLS QP with Clarabel, whose residual is the candidate. For 3D
-cones a weakly infeasible problem may have no certificate: the solve is then
-reported as inaccurate, not infeasible.
+otherwise the NNLS with Clarabel, whose dual ray (then residual) is the
+candidate. For 3D cones a weakly infeasible problem may have no certificate:
+the solve is then reported as inaccurate, not infeasible.
 """
 
 from __future__ import annotations
@@ -108,7 +108,12 @@ def find_mechanism(
     inaccurate) and the search ends there, which spares the Farkas LP its
     slowest, degenerate case (257 s on the 15 000-disk Fig. 8 network);
     otherwise, for polyhedral cones, the exact LP certificate
-    (:func:`lp_certificate`), and last the NNLS residual.
+    (:func:`lp_certificate`), then the tight NNLS's dual ray (the multiplier
+    of ``y = H r + F``, in ``K*`` to Clarabel's dual tolerance: the polished
+    residual direction, :mod:`contactopt.static.clarabel_`), and last the
+    NNLS residual. Every method whose own candidate does not verify ends on
+    the same tight NNLS, so the verdict does not depend on the method's
+    accuracy.
 
     Parameters
     ----------
@@ -131,14 +136,13 @@ def find_mechanism(
             mech = check_certificate(problem, cand)
     if mech is not None and not need_forces:
         return mech, None
-    r_nnls = clarabel_.solve_nnls_exact(problem)
+    r_nnls, ray = clarabel_.solve_nnls_exact(problem)
     if mech is not None:
         return mech, r_nnls
     if problem.equilibrium_residual(r_nnls) <= CERT_TOL and problem.cone_violation(r_nnls) <= CERT_TOL:
         return None, r_nnls  # a static solution exists: nothing to certify
     v = lp_certificate(problem)  # exact for polyhedral cones (None otherwise)
-    if v is not None:
-        mech = check_certificate(problem, v)
-    if mech is None:
-        mech = check_certificate(problem, problem.residual(r_nnls))
+    for cand in (v, ray, problem.residual(r_nnls)):
+        if cand is not None and mech is None:
+            mech = check_certificate(problem, cand)
     return mech, r_nnls

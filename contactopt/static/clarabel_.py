@@ -12,28 +12,44 @@ With ``x = r`` (scaled reactions):
 NNLS is solved as the equivalent second-order cone program ``min t`` s.t.
 ``y = H r + F``, ``||y|| <= t``, ``x = (r, y, t)``: the same minimiser, but the
 interior-point tolerance then controls ``||H r + F||`` itself rather than its
-square (the lifted QP ``min 1/2 ||y||^2`` stalls at residuals ~ sqrt(eps); measured
-on the 15 000-disk Fig. 8 network: 1.4e-6 <N> at eps = 1e-8, against 3.2e-8 for
-the cone form). ``feasibility`` has ``P = 0``;
+square (the lifted QP ``min 1/2 ||y||^2`` stalls at residuals ~ sqrt(eps);
+docs/static.md, "Measured alternatives"). ``feasibility`` has ``P = 0``;
 ``min_norm`` ``P = I``; ``min_compliance`` ``P = diag(C)``; ``nearest`` ``P = I,
 q = -r_ref``.
+
+Which admissible forces
+-----------------------
+``feasibility`` and ``nnls`` (objective zero on the admissible set): a
+solver-dependent interior point, the first point of the interior-point path
+that meets the tolerances (close to the analytic centre; few forces exactly
+zero: 6.3 % of the normal forces <= 1e-6 <N> on ``fig8_network(nx=60,
+ny=40)``, against 60.9 % for the HiGHS vertex). ``min_norm``,
+``min_compliance`` and ``nearest``: the unique minimiser of a strictly convex
+objective, the same for every method; use these for force statistics.
 
 Retry
 -----
 With ``P = 0`` (feasibility) the interior point can end on a degraded last
-step: on the LIGGGHTS box of tests/data/liggghts_walls_3d (599 contacts, 3D
-friction) Clarabel stopped ``AlmostSolved`` at 1.7e-4 <N> after its residual
-had reached 2.6e-8 one iteration earlier, at every tolerance from 1e-6 to
-1e-10. When a solve ends ``AlmostSolved``, ``InsufficientProgress`` or
-``NumericalError`` and contactopt's check rejects it, it is solved once more
-with Ruiz equilibration off (there: 8e-15 <N>); ``info["retry"]`` says so.
+step (measured case in docs/static.md, "Measured alternatives"). When a solve
+ends ``AlmostSolved``, ``InsufficientProgress`` or ``NumericalError`` and
+contactopt's check rejects it, it is solved once more with Ruiz equilibration
+off; ``info["retry"]`` says so.
 
 Recover
 -------
 ``x[:n_c*m]`` are the reactions. On primal infeasibility of a constrained
 formulation, the dual ray's equilibrium block ``z_eq`` satisfies ``H^T z_eq in
 K*`` and ``F . z_eq > 0``: it is returned as ``info["certificate"]`` for
-contactopt to verify.
+contactopt to verify. For ``nnls`` the multiplier ``z_eq`` of ``y = H r + F``
+is the polished form of the residual direction: dual feasibility of the
+``r`` block reads ``H^T z_eq = G^T z_G + S^T z_S``, in ``K*`` to Clarabel's
+dual tolerance, and strong duality gives ``F . z_eq = ||H r* + F|| > 0`` when
+no static solution exists. The residual ``y`` itself, built from the primal
+``r``, is in ``K*`` only to the primal accuracy of ``r`` times ``||H||``
+(1.06e-6 relative on ``library.random_network(n=27, dim=3, seed=3, mu=0.3,
+load="gravity")``, above :data:`~contactopt.static.certify.CERT_TOL`, where
+``z_eq`` violates it by 5.8e-9), so ``z_eq`` is returned as
+``info["certificate"]`` too.
 """
 
 from __future__ import annotations
@@ -193,14 +209,16 @@ def solve(
     status = _STATUS.get(name, Status.NUMERICAL_ERROR)
     x = np.asarray(sol.x, dtype=float)
     info.update(backend_status=name, objective=float(sol.obj_val))
-    if status is Status.INFEASIBLE and formulation != "nnls":
-        z = np.asarray(sol.z, dtype=float)
+    z = np.asarray(sol.z, dtype=float)
+    if (status is Status.INFEASIBLE and formulation != "nnls") or (formulation == "nnls" and n_dof
+                                                                    and np.all(np.isfinite(z[:n_dof]))):
         info["certificate"] = z[:n_dof]
     r = x[:n] if x.size >= n and np.all(np.isfinite(x[:n])) else np.zeros(n)
     return RawSolution(r, status, f"Clarabel: {name}", int(sol.iterations), info)
 
 
-def solve_nnls_exact(problem: StaticProblem) -> NDArray[np.float64]:
-    """Scaled NNLS minimiser by Clarabel at tight tolerance (for certificates)."""
+def solve_nnls_exact(problem: StaticProblem) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Scaled NNLS minimiser by Clarabel at tight tolerance, and the dual candidate ray ``z_eq``
+    (module docstring, "Recover"), for certificates."""
     raw = solve(problem, "nnls", "clarabel", 1e-10, 200, None, {"eps": 1e-10})
-    return raw.r
+    return raw.r, raw.info.get("certificate")
