@@ -42,7 +42,7 @@ import numpy as np
 
 from ..errors import OptionError
 
-__all__ = ["Kernels", "kernels", "HAVE_NUMBA", "local_cone_qp", "greedy_coloring"]
+__all__ = ["Kernels", "kernels", "HAVE_NUMBA", "local_cone_qp", "greedy_coloring", "project_cones"]
 
 try:  # numba is a dependency, but the kernels also run without it (pure Python)
     import numba
@@ -63,6 +63,7 @@ class Kernels(NamedTuple):
     sweep_block: Callable[..., float]
     greedy_coloring: Callable[..., np.ndarray]
     local_cone_qp: Callable[..., np.ndarray]
+    project_cones: Callable[..., np.ndarray]
     compiled: bool
 
 
@@ -84,7 +85,14 @@ def _delta(W: np.ndarray, b: np.ndarray, x0: np.ndarray, x: np.ndarray) -> float
 
 
 def _project(x: np.ndarray, mu: float) -> np.ndarray:
-    """Euclidean projection of one reaction on the Coulomb cone (m = 1, 2, 3)."""
+    """Euclidean projection of one reaction on the Coulomb cone (m = 1, 2, 3).
+
+    The one implementation of the projection (:meth:`StaticProblem.project_cone`
+    calls it through :func:`project_cones`): ``x`` itself inside the cone
+    (``||x_t|| <= mu x_n``), the apex in the polar cone (``mu ||x_t|| <=
+    -x_n``), else the nearest point of the surface, ``s (1, mu x_t / ||x_t||)``
+    with ``s = (x_n + mu ||x_t||) / (1 + mu^2)``. ``mu = 0``: the normal ray.
+    """
     m = x.shape[0]
     out = np.zeros(m)
     if m == 1:
@@ -105,6 +113,14 @@ def _project(x: np.ndarray, mu: float) -> np.ndarray:
     if nt > 0.0:
         for k in range(1, m):
             out[k] = x[k] * mu * s / nt
+    return out
+
+
+def _project_cones(R: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    """Projection of every row of ``R`` (n_c, m) on its contact's cone (:func:`_project`)."""
+    out = np.empty_like(R)
+    for a in range(R.shape[0]):
+        out[a] = _project(R[a], mu[a])
     return out
 
 
@@ -492,11 +508,11 @@ def _greedy_coloring(indptr: np.ndarray, indices: np.ndarray, n_nodes: int) -> n
     return color
 
 
-_KERNEL_NAMES = ("_horner", "_bracketed_root", "_real_roots", "_delta", "_project", "_ray", "_take", "_solve_small", "_adj_c",
+_KERNEL_NAMES = ("_horner", "_bracketed_root", "_real_roots", "_delta", "_project", "_project_cones", "_ray", "_take", "_solve_small", "_adj_c",
                  "_local_cone_qp", "_sweep_normal", "_sweep_block", "_greedy_coloring")
 
 
-_PLAIN = Kernels(_sweep_normal, _sweep_block, _greedy_coloring, _local_cone_qp, False)
+_PLAIN = Kernels(_sweep_normal, _sweep_block, _greedy_coloring, _local_cone_qp, _project_cones, False)
 
 
 def _compile() -> Kernels:
@@ -514,7 +530,8 @@ def _compile() -> Kernels:
         copy = types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__, f.__closure__)
         copy.__qualname__ = f.__qualname__
         ns[name] = numba.njit(nogil=True, cache=True)(copy)
-    return Kernels(ns["_sweep_normal"], ns["_sweep_block"], ns["_greedy_coloring"], ns["_local_cone_qp"], True)
+    return Kernels(ns["_sweep_normal"], ns["_sweep_block"], ns["_greedy_coloring"], ns["_local_cone_qp"],
+                   ns["_project_cones"], True)
 
 
 _COMPILED: list[Kernels] = []
@@ -545,6 +562,29 @@ def greedy_coloring(indptr: np.ndarray, indices: np.ndarray, n_nodes: int, backe
     """Colour of each node of a CSR adjacency graph, neighbours differing (greedy, natural order)."""
     return kernels(backend).greedy_coloring(np.asarray(indptr, dtype=np.int64), np.asarray(indices, dtype=np.int64),
                                             int(n_nodes))
+
+
+def project_cones(R: np.ndarray, mu: np.ndarray, backend: str = "auto") -> np.ndarray:
+    """Euclidean projection of each contact's reaction on its Coulomb cone.
+
+    Parameters
+    ----------
+    R : (n_c, m) array_like
+        Reactions, normal component first (m = 1, 2 or 3).
+    mu : (n_c,) array_like
+        Friction coefficient of each contact (unused for m = 1).
+    backend : str
+        Kernel path (:func:`kernels`).
+
+    Returns
+    -------
+    (n_c, m) ndarray
+    """
+    Ra = np.ascontiguousarray(R, dtype=float)
+    if Ra.ndim != 2 or Ra.shape[1] not in (1, 2, 3):
+        raise OptionError(f"project_cones: R must be (n_c, m) with m in 1..3, got {Ra.shape}")
+    mua = np.ascontiguousarray(np.broadcast_to(np.asarray(mu, dtype=float), (Ra.shape[0],)))
+    return np.asarray(kernels(backend).project_cones(Ra, mua))
 
 
 def local_cone_qp(W: np.ndarray, c: np.ndarray, mu: float, x0: np.ndarray | None = None,

@@ -210,24 +210,18 @@ class StaticProblem:
         return float(viol.max(initial=0.0)) / self.mean_normal(r)
 
     def project_cone(self, r: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Euclidean projection of every contact's reaction on its cone."""
-        R = np.asarray(r, dtype=float).reshape(-1, self.m).copy()
+        """Euclidean projection of every contact's reaction on its cone.
+
+        Frictionless: ``max(r_n, 0)``; frictional: the transfer kernels' own
+        projection (:func:`contactopt.static._kernels.project_cones`), so that
+        the relaxation and its callers project the same way.
+        """
+        R = np.asarray(r, dtype=float).reshape(-1, self.m)
         if self.m == 1:
             return np.maximum(R, 0.0).ravel()
-        rn, rt = R[:, 0], R[:, 1:]
-        nt = np.linalg.norm(rt, axis=1)
-        mu = self.mu
-        inside = nt <= mu * rn
-        polar = mu * nt <= -rn
-        out = np.zeros_like(R)
-        out[inside] = R[inside]
-        mid = ~inside & ~polar
-        if np.any(mid):
-            s = (rn[mid] + mu[mid] * nt[mid]) / (1.0 + mu[mid] ** 2)
-            out[mid, 0] = s
-            scale = np.where(nt[mid] > 0, mu[mid] * s / np.where(nt[mid] > 0, nt[mid], 1.0), 0.0)
-            out[mid, 1:] = rt[mid] * scale[:, None]
-        return out.ravel()
+        from ._kernels import project_cones
+
+        return project_cones(R, self.mu).ravel()
 
     def dual_cone_violation(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         """Per contact, how far ``u`` is outside the dual cone K* = {mu ||u_t|| <= u_n}."""
