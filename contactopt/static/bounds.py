@@ -17,22 +17,31 @@ Methods
 -------
 ``"highs"`` (polyhedral cones): one HiGHS model through ``highspy``, built
 once; each bound changes two cost coefficients (``changeColsCost``) and
-re-runs the dual simplex from the previous optimal basis (a warm start: the
+re-runs the primal simplex from the previous optimal basis (a warm start: the
 new objective leaves the basis primal feasible). ``"clarabel"`` (every cone,
 the default for 3D): one Clarabel solver, the objective replaced by
 ``update(q=...)`` so that the KKT structure and its symbolic factorisation are
 reused (interior-point iterates cannot be warm-started). ``"auto"``: HiGHS
 for polyhedral cones up to ``HIGHS_AUTO_LIMIT`` unknowns, Clarabel otherwise
-(on the 90 x 60 Fig. 8 lattice, 14 551 contacts, two contacts' bounds took
-132 s with HiGHS -- each new objective costs thousands of primal pivots -- and
-5.1 s with Clarabel, both agreeing to 1e-5 relative).
+(on large lattices each new objective costs HiGHS thousands of primal pivots;
+docs/static.md, "Measured alternatives").
 
 Shortcuts (the fast path): only the contacts in ``contacts`` are solved for;
-every LP solution is a feasible point, so a contact whose normal force is 0
-at any solution found so far has ``lo = 0`` without its own LP (the vertices
-of the admissible set are sparse, so most minimisations are skipped); when a
-maximisation is unbounded HiGHS's primal ray ``d`` (``H d = 0``, ``d in K``) is
-a self-stress, and every contact with ``d_n > 0`` has ``hi = inf`` at once.
+every solution is a feasible point, so a contact whose normal force is 0
+(below :data:`ZERO_TOL` for HiGHS, :data:`CLARABEL_ZERO_TOL` for Clarabel)
+at any solution found so far has ``lo = 0`` without its own minimisation.
+Before the per-contact solves, zero lower bounds are sought in groups: ``min
+sum_{a in S} r_a,n`` over the contacts ``S`` not yet known to reach zero;
+every contact at zero in its optimum has ``lo = 0``, and the group LP is
+repeated on the rest while it finds new ones (one LP usually settles all the
+contacts that can carry no force, which the per-contact minimisations of an
+interior-point method never showed). When a maximisation is unbounded
+HiGHS's primal ray ``d`` (``H d = 0``, ``d in K``) is a self-stress, and every
+contact with ``d_n > 0`` has ``hi = inf`` at once.
+
+Progress and interruption: ``progress=True`` prints a line on stderr about
+every :data:`PROGRESS_EVERY` seconds, a callable receives a dict after every
+contact; Ctrl-C returns the bounds completed so far (``report.interrupted``).
 
 Unbounded and infeasible sets
 -----------------------------
@@ -42,28 +51,14 @@ the maximisation is unbounded, ``hi = inf``, listed in
 solution exists the bounds are undefined: ``lo = hi = nan``, the report's
 status is infeasible, and a :class:`RuntimeWarning` says so (use
 :func:`contactopt.solve_static` for the mechanism).
-
-Measured (12 x 12 Fig. 8 lattice, frictionless, 383 contacts, 766 bounds, one
-core of this machine): warm-started primal simplex with the shortcuts 1.3 s
-(385 LPs; 382 minima came free); warm-started without the shortcuts 3.0 s;
-a fresh HiGHS model per bound (dual simplex from scratch) 16.9 s;
-``scipy.optimize.linprog(method="highs")`` per bound (scipy has no warm start)
-16.4 s. The dual simplex restarted from the previous basis was 4x slower than
-the primal one on the same LPs (a cost change keeps the basis primal, not
-dual, feasible), hence ``simplex_strategy = 4``. A 20 x 20 lattice (1069
-contacts) takes 41 s (1071 LPs of about 250 primal simplex pivots each;
-1068 minima free): the cost is the pivots a new objective needs, not setup.
-Clarabel, 3D Coulomb cones (``random_network(n=64, dim=3)``, 144 contacts,
-289 SOCPs): 6.9 s with ``update(q=...)`` against 7.4 s with a fresh solver
-per bound -- the update saves only the setup, the interior-point iterations
-dominate, and interior solutions are never exactly zero, so the ``lo = 0``
-shortcut does not fire.
 """
 
 from __future__ import annotations
 
+import sys
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -84,10 +79,19 @@ BOUND_METHODS = ("auto", "highs", "clarabel")
 HIGHS_AUTO_LIMIT = 2000
 """Largest number of unknowns (n_c * m) for which ``method="auto"`` picks HiGHS."""
 
+PROGRESS_EVERY = 2.0
+"""Seconds between the progress lines of ``force_bounds(..., progress=True)``."""
+
 ZERO_TOL = 1e-9
 """A normal force below ``ZERO_TOL`` (scaled units, i.e. times the load unit)
 counts as zero for the ``lo = 0`` shortcut and for the ensemble's fixed
 contacts."""
+
+CLARABEL_ZERO_TOL = 1e-6
+"""The same for Clarabel's interior-point solutions, which are never exactly
+zero: a contact whose normal force is below it (scaled units) in one of them
+gets ``lo = 0``, the true bound lying in ``[0, CLARABEL_ZERO_TOL]`` times the
+load unit."""
 
 
 @dataclass(eq=False)
@@ -97,9 +101,9 @@ class BoundsReport:
     Attributes
     ----------
     status : Status
-        ``solved``, ``infeasible`` (no static solution: bounds are nan), or
+        ``solved``, ``infeasible`` (no static solution: bounds are nan),
         ``numerical_error``/``max_iter`` when a solve failed (those contacts are
-        nan, listed in :attr:`failed`).
+        nan, listed in :attr:`failed`), or ``stopped`` (interrupted).
     message : str
     method : str
         ``"highs"`` or ``"clarabel"``.
@@ -127,6 +131,11 @@ class BoundsReport:
         Whether the admissible set has Coulomb cones.
     friction_source : str or None
         Where the friction coefficients came from (None when frictionless).
+    interrupted : bool
+        The computation was stopped by Ctrl-C (KeyboardInterrupt); the bounds
+        of the contacts not in :attr:`done` are nan and ``status`` is ``stopped``.
+    done : ndarray of int
+        Contacts whose two bounds were completed.
     """
 
     status: Status
@@ -144,6 +153,8 @@ class BoundsReport:
     solutions: dict[tuple[int, str], NDArray[np.float64]] = field(default_factory=dict)
     friction: bool = False
     friction_source: str | None = None
+    interrupted: bool = False
+    done: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
     def __str__(self) -> str:
         return (f"force bounds ({self.method}): {self.status.value}; {self.contacts.size} contacts, "
@@ -218,36 +229,34 @@ class _HighsBounds:
         h.passModel(lp)
         self.h = h
         self.n = n
-        self.last: int | None = None
+        self.zero_tol = ZERO_TOL
+        self.last = np.zeros(0, dtype=np.int32)
 
-    def run(self, col: int | None, sign: float) -> tuple[str, NDArray[np.float64] | None, float, int]:
-        """Minimise ``sign * r[col]`` (``col=None``: zero objective).
+    def run(self, cols: NDArray[np.int64], sign: float) -> tuple[str, NDArray[np.float64] | None, float, int]:
+        """Minimise ``sign * sum(r[cols])`` (no columns: zero objective).
 
         Returns (``"optimal"|"unbounded"|"infeasible"|"failed"``, solution,
         objective, simplex iterations).
         """
-        idx, val = [], []
-        if self.last is not None and self.last != col:
-            idx.append(self.last)
-            val.append(0.0)
-        if col is not None:
-            idx.append(col)
-            val.append(sign)
-        if idx:
-            self.h.changeColsCost(len(idx), np.asarray(idx, dtype=np.int32), np.asarray(val, dtype=float))
-        self.last = col
+        new = np.asarray(cols, dtype=np.int32)
+        old = np.setdiff1d(self.last, new)
+        idx = np.concatenate([old, new]).astype(np.int32)
+        val = np.concatenate([np.zeros(old.size), np.full(new.size, sign)])
+        if idx.size:
+            self.h.changeColsCost(int(idx.size), idx, val)
+        self.last = new
         self.h.run()
         st = self.h.getModelStatus()
         MS = self.hs.HighsModelStatus
         iters = int(self.h.getInfo().simplex_iteration_count)
         if st == MS.kOptimal:
             x = np.asarray(self.h.getSolution().col_value, dtype=float)
-            return "optimal", x, float(sign * x[col]) if col is not None else 0.0, iters
+            return "optimal", x, float(sign * x[new].sum()), iters
         if st == MS.kUnbounded:
             return "unbounded", self.ray(), np.inf, iters
         if st == MS.kInfeasible:
             return "infeasible", None, np.nan, iters
-        if st == MS.kUnboundedOrInfeasible and col is not None:
+        if st == MS.kUnboundedOrInfeasible and new.size:
             return "unbounded", None, np.inf, iters
         return "failed", None, np.nan, iters
 
@@ -273,12 +282,13 @@ class _ClarabelBounds:
         st = clarabel_._settings(max(tol, 1e-10) * 100, None, {})
         st.presolve_enable = False
         self.settings = st
+        self.zero_tol = CLARABEL_ZERO_TOL
         self.solver: Any = None
 
-    def run(self, col: int | None, sign: float) -> tuple[str, NDArray[np.float64] | None, float, int]:
+    def run(self, cols: NDArray[np.int64], sign: float) -> tuple[str, NDArray[np.float64] | None, float, int]:
+        """Minimise ``sign * sum(r[cols])`` (as :meth:`_HighsBounds.run`)."""
         q = np.zeros(self.n)
-        if col is not None:
-            q[col] = sign
+        q[cols] = sign
         if self.solver is None:
             self.solver = self.cl.DefaultSolver(self.P, q, self.A, self.b, self.cones, self.settings)
         else:
@@ -288,7 +298,7 @@ class _ClarabelBounds:
         iters = int(sol.iterations)
         if name in self._OK:
             x = np.asarray(sol.x, dtype=float)
-            return "optimal", x, float(sign * x[col]) if col is not None else 0.0, iters
+            return "optimal", x, float(sign * x[cols].sum()), iters
         if name in ("DualInfeasible", "AlmostDualInfeasible"):
             return "unbounded", np.asarray(sol.x, dtype=float), np.inf, iters
         if name in ("PrimalInfeasible", "AlmostPrimalInfeasible"):
@@ -306,6 +316,7 @@ def force_bounds(
     method: str = "auto",
     tol: float = 1e-7,
     keep_solutions: bool = False,
+    progress: bool | Callable[[dict[str, Any]], None] = False,
 ) -> ForceBounds:
     """Min and max of every normal force over the admissible static solutions.
 
@@ -330,6 +341,13 @@ def force_bounds(
         tolerances are ``min(1e-8, tol)``).
     keep_solutions : bool
         Keep every bound-achieving solution in ``report.solutions``.
+    progress : bool or callable
+        ``True``: a line on stderr about every :data:`PROGRESS_EVERY` seconds
+        (contacts done / total, elapsed, estimated remaining). A callable is
+        called after every contact (and after each zero-lower-bound LP) with a
+        dict: ``done`` (contacts whose bounds are complete), ``total``,
+        ``elapsed`` (s), ``remaining`` (estimated s, or None before the first
+        contact), ``n_solves``.
 
     Returns
     -------
@@ -342,12 +360,19 @@ def force_bounds(
     Raises
     ------
     OptionError
-        Unknown method, HiGHS with 3D cones, or a contact index out of range.
+        Unknown method, HiGHS with 3D cones, a contact index out of range,
+        ``progress`` neither a bool nor a callable, or ``friction=True`` on a
+        network without a friction coefficient.
 
     Notes
     -----
     .. math::  lo_a = \\min r_{a,n},\\; hi_a = \\max r_{a,n}
                \\quad\\text{s.t.}\\quad H r + F = 0,\\; r \\in K.
+
+    Ctrl-C (KeyboardInterrupt) during the solves ends the computation cleanly:
+    the bounds of the contacts completed so far are returned, the others are
+    nan, ``report.interrupted`` is True, ``report.status`` is ``stopped`` and
+    ``report.done`` lists the completed contacts.
 
     Examples
     --------
@@ -361,6 +386,8 @@ def force_bounds(
     """
     if method not in BOUND_METHODS:
         raise OptionError(f"force_bounds: unknown method {method!r}; available: {', '.join(BOUND_METHODS)}")
+    if not (isinstance(progress, bool) or callable(progress)):
+        raise OptionError(f"force_bounds: progress must be True, False or a callable taking a dict, got {progress!r}")
     t0 = time.perf_counter()
     problem = static_problem(network, friction, "force_bounds")
     n_c, m = problem.n_contacts, problem.m
@@ -378,63 +405,125 @@ def force_bounds(
     unbounded = np.zeros(n_c, dtype=bool)
     seen_zero = np.zeros(n_c, dtype=bool)
     failed: list[int] = []
+    done: list[int] = []
     solutions: dict[tuple[int, str], NDArray[np.float64]] = {}
-    n_solves = n_short = iters = 0
+    counts = {"solves": 0, "shortcuts": 0, "iterations": 0}
+    report_progress = _Progress(progress, sel.size, t1)
 
-    def note(x: NDArray[np.float64]) -> None:
-        seen_zero[:] |= x[::m] <= ZERO_TOL
+    def report(status: Status, message: str, interrupted: bool = False) -> BoundsReport:
+        return BoundsReport(
+            status, message, method, sel, unbounded, np.unique(np.asarray(failed, dtype=np.int64)),
+            counts["solves"], counts["shortcuts"], counts["iterations"], build, time.perf_counter() - t1,
+            problem.f_ref, solutions, friction=problem.friction, friction_source=problem.friction_source,
+            interrupted=interrupted, done=np.asarray(done, dtype=np.int64))
 
-    kind, x, _, it = engine.run(None, 0.0)
-    n_solves, iters = 1, it
-    if kind != "optimal" or x is None:
-        status = Status.INFEASIBLE if kind == "infeasible" else Status.NUMERICAL_ERROR
-        message = ("no static solution exists for these loads, so the force bounds are undefined; "
-                   "solve_static(network) returns the mechanism" if kind == "infeasible"
-                   else f"the feasibility solve failed ({kind}); bounds not computed")
-        warnings.warn(f"force_bounds: {message}", RuntimeWarning, stacklevel=2)
-        report = BoundsReport(status, message, method, sel, unbounded, sel.copy(), n_solves, 0, iters,
-                              build, time.perf_counter() - t1, problem.f_ref, friction=problem.friction,
-                              friction_source=problem.friction_source)
-        return ForceBounds(lo, hi, report)
-    note(x)
-    for a in sel:
-        col = int(a) * m
-        for sense, sign in (("max", -1.0), ("min", 1.0)):
-            if sense == "max" and unbounded[a]:
-                hi[a] = np.inf
-                n_short += 1
-                continue
-            if sense == "min" and seen_zero[a]:
-                lo[a] = 0.0
-                n_short += 1
-                continue
-            kind, x, val, it = engine.run(col, sign)
-            n_solves += 1
-            iters += it
-            if kind == "optimal" and x is not None:
-                note(x)
-                if sense == "max":
-                    hi[a] = -val if -val > 0 else 0.0
+    def run(cols: NDArray[np.int64], sign: float) -> tuple[str, NDArray[np.float64] | None, float]:
+        kind, x, val, it = engine.run(cols, sign)
+        counts["solves"] += 1
+        counts["iterations"] += it
+        if kind == "optimal" and x is not None:
+            seen_zero[:] |= x[::m] <= engine.zero_tol
+        return kind, x, val
+
+    try:
+        kind, x, _ = run(np.zeros(0, dtype=np.int64), 0.0)
+        if kind != "optimal" or x is None:
+            message = ("no static solution exists for these loads, so the force bounds are undefined; "
+                       "solve_static(network) returns the mechanism" if kind == "infeasible"
+                       else f"the feasibility solve failed ({kind}); bounds not computed")
+            warnings.warn(f"force_bounds: {message}", RuntimeWarning, stacklevel=2)
+            failed.extend(int(a) for a in sel)
+            return ForceBounds(lo, hi, report(Status.INFEASIBLE if kind == "infeasible" else Status.NUMERICAL_ERROR,
+                                              message))
+        # zero lower bounds in groups: min sum_{a in S} r_a,n; every contact at zero in the optimum has lo = 0
+        while True:
+            rest = sel[~seen_zero[sel]]
+            if rest.size < 2:
+                break
+            before = int(seen_zero[sel].sum())
+            kind, x, _ = run(rest * m, 1.0)
+            report_progress(len(done), counts["solves"])
+            if kind != "optimal" or int(seen_zero[sel].sum()) == before:
+                break
+        for a in sel:
+            col = np.array([int(a) * m])
+            for sense, sign in (("max", -1.0), ("min", 1.0)):
+                if sense == "max" and unbounded[a]:
+                    hi[a] = np.inf
+                    counts["shortcuts"] += 1
+                    continue
+                if sense == "min" and seen_zero[a]:
+                    lo[a] = 0.0
+                    counts["shortcuts"] += 1
+                    continue
+                kind, x, val = run(col, sign)
+                if kind == "optimal" and x is not None:
+                    if sense == "max":
+                        hi[a] = -val if -val > 0 else 0.0
+                    else:
+                        lo[a] = val if val > 0 else 0.0
+                    if keep_solutions:
+                        solutions[(int(a), sense)] = x.reshape(n_c, m) * problem.f_ref
+                elif kind == "unbounded" and sense == "max":
+                    hi[a] = np.inf
+                    unbounded[a] = True
+                    if x is not None:
+                        unbounded |= _ray_support(x, m, problem)
                 else:
-                    lo[a] = val if val > 0 else 0.0
-                if keep_solutions:
-                    solutions[(int(a), sense)] = x.reshape(n_c, m) * problem.f_ref
-            elif kind == "unbounded" and sense == "max":
-                hi[a] = np.inf
-                unbounded[a] = True
-                if x is not None:
-                    unbounded |= _ray_support(x, m, problem)
-            else:
-                failed.append(int(a))
-    solve = time.perf_counter() - t1
+                    failed.append(int(a))
+            done.append(int(a))
+            report_progress(len(done), counts["solves"])
+    except KeyboardInterrupt:
+        finished = np.zeros(n_c, dtype=bool)
+        finished[np.asarray(done, dtype=np.int64)] = True
+        lo[~finished] = np.nan
+        hi[~finished] = np.nan
+        message = (f"interrupted after {len(done)} of {sel.size} contacts ({time.perf_counter() - t1:.3g} s); "
+                   "the other bounds are nan")
+        report_progress.finish(len(done), counts["solves"], "interrupted")
+        return ForceBounds(lo * problem.f_ref, hi * problem.f_ref, report(Status.STOPPED, message, True))
+    report_progress.finish(len(done), counts["solves"], "done")
     fail = np.unique(np.asarray(failed, dtype=np.int64))
     status = Status.SOLVED if fail.size == 0 else Status.NUMERICAL_ERROR
     message = (f"bounds of {sel.size} contacts; {int(unbounded.sum())} unbounded above (a compressive "
                "self-stress: fixed walls on opposite sides)" if fail.size == 0
                else f"{fail.size} contact bound solve(s) failed: contacts {fail[:10].tolist()}")
-    report = BoundsReport(status, message, method, sel, unbounded, fail, n_solves, n_short, iters, build, solve,
-                          problem.f_ref, solutions, friction=problem.friction, friction_source=problem.friction_source)
-    return ForceBounds(lo * problem.f_ref, hi * problem.f_ref, report)
+    return ForceBounds(lo * problem.f_ref, hi * problem.f_ref, report(status, message))
+
+
+class _Progress:
+    """Progress of :func:`force_bounds`: a callable's dict, or a stderr line every PROGRESS_EVERY s."""
+
+    def __init__(self, progress: bool | Callable[[dict[str, Any]], None], total: int, t0: float) -> None:
+        self.callback = progress if callable(progress) else None
+        self.print = progress is True
+        self.total = total
+        self.t0 = t0
+        self.last = t0
+        self.printed = False
+
+    def state(self, done: int, n_solves: int) -> dict[str, Any]:
+        elapsed = time.perf_counter() - self.t0
+        remaining = elapsed / done * (self.total - done) if done else None
+        return {"done": done, "total": self.total, "elapsed": elapsed, "remaining": remaining, "n_solves": n_solves}
+
+    def __call__(self, done: int, n_solves: int) -> None:
+        if self.callback is None and not self.print:
+            return
+        st = self.state(done, n_solves)
+        if self.callback is not None:
+            self.callback(st)
+        if self.print and time.perf_counter() - self.last >= PROGRESS_EVERY:
+            self.last = time.perf_counter()
+            self.printed = True
+            rem = "?" if st["remaining"] is None else f"{st['remaining']:.0f} s"
+            print(f"force_bounds: {done}/{self.total} contacts, {st['elapsed']:.0f} s elapsed, "
+                  f"~{rem} remaining ({n_solves} solves)", file=sys.stderr, flush=True)
+
+    def finish(self, done: int, n_solves: int, how: str) -> None:
+        if self.print and self.printed:
+            print(f"force_bounds: {how}, {done}/{self.total} contacts in {time.perf_counter() - self.t0:.1f} s "
+                  f"({n_solves} solves)", file=sys.stderr, flush=True)
 
 
 def _ray_support(d: NDArray[np.float64], m: int, problem: StaticProblem) -> NDArray[np.bool_]:
