@@ -22,6 +22,12 @@ Objectives: ``nnls`` ``1/2 ||H r + F||^2``; ``feasibility`` ``sum r_n``
 ``0`` (``"zero"``); ``min_norm`` ``1/2 ||r||^2``; ``min_compliance`` ``1/2
 sum_a C_a ||r_a||^2``; ``nearest`` ``1/2 ||r - r_ref||^2``.
 
+Which admissible forces: ``feasibility`` with ``"sum_normal"`` an optimum of
+the LP (a vertex when the solver is a simplex, e.g. HiGHS; with an interior
+point such as Clarabel, a point of the optimal face); with ``"zero"`` a
+solver-dependent point; ``nnls`` a solver-dependent minimiser; the
+selections their unique minimiser.
+
 Tolerance
 ---------
 Per solver (option ``eps`` overrides the value): Clarabel ``tol_feas =

@@ -16,6 +16,14 @@ non-``r_n`` rows of :func:`contactopt.static.cones.linear_rows`). Objective
   even when the admissible set is unbounded (fixed walls on opposite sides).
 * ``"zero"``: ``min 0``, any feasible point (whatever vertex HiGHS stops at).
 
+Which admissible forces: an LP vertex, not a typical member of the set. With
+the default objective most of the indeterminate contacts carry exactly zero
+force: on ``library.fig8_network(nx=60, ny=40)`` (6461 contacts,
+frictionless) 60.9 % of the normal forces are <= 1e-6 <N>, against 6.3 % for
+Clarabel feasibility (docs/static.md, "Measured alternatives"). Force
+statistics such as P(N) of a vertex are those of the LP, not of the packing:
+use a named selection (``min_norm``, ``min_compliance``) for them.
+
 Only ``feasibility`` is an LP: the NNLS and the selections (minimum norm,
 minimum compliance, nearest) are quadratic programs -- use ``clarabel`` or
 ``osqp``. 3D Coulomb cones are second-order cones: use ``clarabel`` or

@@ -11,6 +11,10 @@ small problems. Only the frictionless NNLS fits this form: the Coulomb cones
 are not a sign constraint, and the constrained formulations are not least
 squares.
 
+Which admissible forces: the active-set method's limit from ``r = 0``, a
+sparse minimiser (a face of the admissible set it reaches first), not a named
+selection.
+
 Size limit
 ----------
 The dense ``H`` has ``n_dof * n_c`` entries and each active-set step

@@ -23,6 +23,10 @@ thousands and returns an arbitrary point of the set. The objective actually
 minimised is recorded in ``info["objective_used"]``. For an exact vertex use
 ``method="highs"``; for an interior point ``method="clarabel"``.
 
+Which admissible forces: ``min_norm``/``min_compliance``/``nearest`` (and
+``feasibility``, solved as ``min_norm``) the unique selection; ``nnls`` the
+limit of ADMM from its zero start, a solver-dependent member of the set.
+
 3D Coulomb cones are second-order cones, which OSQP does not take:
 :func:`unsupported` says so (use ``clarabel`` or ``cvxpy``).
 

@@ -51,46 +51,17 @@ iterates, ``gamma = argmin ||f_k - dF gamma||`` and the candidate
 ``P_K(G(r_k) - dG gamma)`` is taken when it lowers ``||H r + F||`` below that
 of ``G(r_k)`` (else ``G(r_k)``): every iterate decreases the NNLS objective.
 
-Candidates measured on the Fig. 8 network (150 x 100 disks, 40 451 contacts),
-to a residual of 1e-3 <N> from zero forces, natural order, numba, on the
-2-core development machine while other jobs ran (so times vary by up to 2x
-between sessions; Clarabel ``feasibility`` to 1e-8 took 3.4 to 4.5 s in the
-same sessions; ``benchmarks/static_fig8.py`` gives same-run ratios):
+Anderson mixing on pairs of sweeps with memory 3 was kept among projected
+SOR, APGD, a Gauss--Seidel + CG hybrid and other Anderson variants, measured
+on the Fig. 8 network (docs/static.md, "Measured alternatives").
 
-=========================================  =====================  ========
-candidate                                  sweeps / iterations    time (s)
-=========================================  =====================  ========
-plain transfer (omega = 1)                 16 900 sweeps          15.4 - 24
-projected SOR, omega = 1.5                 8 370 sweeps           (1)
-projected SOR, omega = 1.8                 7 430 sweeps           11.1
-projected SOR, omega = 1.9                 7 870 sweeps           10.7
-projected SOR, omega = 1.95                9 140 sweeps           11.5
-APGD (Nesterov, gradient restart,          3 730 iterations       2.7
-step 1/L, L = 1.02 lambda_max(H^T H))      (2 products each)
-GS + CG on the free face (20 sweeps,       840 sweeps +           2.9
-then 50 CG iterations, line search)        2 050 CG iterations
-Anderson on pairs of sweeps, memory 3      440 x 2 sweeps         1.22 - 1.8
-(kept: ``mix_every = 2``)
-Anderson on pairs of sweeps, memory 5      470 x 2 sweeps         1.40
-Anderson on triples of sweeps, memory 3    350 x 3 sweeps         1.27
-Anderson on forward+backward sweeps        17 920 x 2 sweeps      73
-Anderson on single sweeps, memory 3        810 sweeps             1.55 - 2.3
-Anderson on single sweeps, memory 5        790 sweeps             1.66 - 2.5
-=========================================  =====================  ========
-
-(1) 22.9 s in a heavily loaded session: not comparable. Projected SOR only
-halves the sweeps: the projections (10 % of the contacts removed, many
-forces near zero) spoil the linear theory's sqrt speed-up. APGD suffers from
-the loaded top wall: one DOF row shared by the 150 top contacts gives
-``lambda_max(H^T H) = 154`` (the lattice alone has 6), so its global step
-``1/L`` is short. The face-CG hybrid is cut by the projection (about 1 400
-components clipped and 1 000 active-set changes per cycle, line-search steps
-1/8 to 1/16). Anderson's extra cost per step is one product ``H r`` for the
-safeguard and ``2 m + 1`` inner products: about 1 ms, as much as a 0.9 ms
-sweep; mixing every second sweep halves that overhead and needs about as
-many sweeps (880 against 810). In one quiet run (load 1.6): plain 15.27 s,
-Anderson on single sweeps 1.55 s (9.9x), on pairs 1.22 s (12.5x), Clarabel
-feasibility to 1e-8 2.95 s.
+Which admissible forces
+-----------------------
+On a hyperstatic network the relaxation returns the limit of its iterates
+from the start (option ``initial``, default zero forces) in the sweep order:
+one member of the admissible set, not a named selection; it changes with
+the start and the order (:func:`contactopt.static.spread.transfer_spread`).
+Use ``formulation="min_norm"`` or ``"min_compliance"`` for force statistics.
 
 References
 ----------
