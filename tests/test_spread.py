@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from contactopt import OptionError, solve_static
+from contactopt import OptionError, equilibrium_matrix, load_vector
+from contactopt.assembly import dof_map
 from contactopt.library import disk_in_corner, fig8_network, hole_in_load_path, square_packing, three_disks_in_box
 from contactopt.static import Status
 from contactopt.static.bounds import force_bounds
@@ -16,10 +17,14 @@ def test_hyperstatic_lattice_spreads_inside_the_bounds():
     net = fig8_network(nx=6, ny=6, seed=1)
     rep = transfer_spread(net, n_starts=3, orders=("natural", "reversed", "coloring"))
     assert len(rep.runs) == 9 and rep.converged.all()
-    # every run balances the network, independently of the report
+    # every run balances the network: H r + F recomputed from the network's own H and F, per body
+    H, F = equilibrium_matrix(net, False), load_vector(net, False)
+    body = dof_map(net, False).body
     for row in rep.forces:
-        res = solve_static(net, method="transfer", tol=1e-8, max_iter=1, options={"initial": row[:, None]})
-        assert res.equilibrium_residual() <= 1e-7
+        assert np.all(row >= 0) and row.max() > 0
+        resid = H @ row + F
+        per_body = np.sqrt(np.bincount(body[body >= 0], weights=resid[body >= 0] ** 2))
+        assert per_body.max() <= 1e-8 * row[row > 0].mean() * (1 + 1e-6)
     assert rep.outside == 0
     lo, hi = force_bounds(net)
     np.testing.assert_allclose(rep.bounds_lo, lo)
