@@ -372,7 +372,8 @@ def force_bounds(
     Ctrl-C (KeyboardInterrupt) during the solves ends the computation cleanly:
     the bounds of the contacts completed so far are returned, the others are
     nan, ``report.interrupted`` is True, ``report.status`` is ``stopped`` and
-    ``report.done`` lists the completed contacts.
+    ``report.done`` lists the completed contacts. The solvers do not poll for
+    signals, so the interrupt takes effect when the LP/SOCP under way returns.
 
     Examples
     --------
