@@ -67,3 +67,18 @@ def test_clarabel_nnls_ray_is_exact_where_the_residual_is_not():
     res = solve_static(net, "nnls", "clarabel", friction=True)
     assert res.status is Status.INFEASIBLE and res.mechanism is not None
     assert res.mechanism.dual_violation <= 1e-2 * CERT_TOL
+
+
+@pytest.mark.parametrize("formulation,method", [("feasibility", "highs"), ("feasibility", "clarabel"),
+                                                ("min_norm", "osqp")])
+def test_record_says_which_solver_produced_r(formulation, method):
+    """An infeasible constrained formulation keeps the certificate search's NNLS forces: r_source says so."""
+    net = library.hole_in_load_path()
+    res = solve_static(net, formulation, method, friction=False)
+    assert res.status is Status.INFEASIBLE and res.method == method
+    assert res.r_source == "clarabel_nnls" and res.summary()["r_source"] == "clarabel_nnls"
+    assert "forces from clarabel_nnls" in str(res) and "the tight Clarabel NNLS minimiser" in res.message
+    # they are the NNLS minimiser: the same residual norm as the NNLS solved directly
+    direct = solve_static(net, "nnls", "clarabel", friction=False, tol=1e-8)
+    assert direct.r_source == "clarabel"
+    assert res.residual_norm() == pytest.approx(direct.residual_norm(), rel=1e-6)
