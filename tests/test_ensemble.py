@@ -61,7 +61,7 @@ def test_simplex_marginal_and_admissibility():
     P, Q = 3.0, 2.0
     net = rectangle_network(P, Q, n=3)
     ens = sample_forces(net, n_samples=2000, seed=4, friction=False)
-    assert ens.dimension == 4 == self_stress(net).h
+    assert ens.dimension == 4 == self_stress(net, friction=False).h
     p = StaticProblem.from_network(net)
     for r in ens.samples[::50]:
         rs = r.ravel() / p.f_ref

@@ -304,7 +304,7 @@ def test_null_space_drops_tangential_columns_of_frictionless_contacts():
     equals the frictionless one plus the pure-rotation freedom of nothing: h = h0."""
     net = library.square_packing(2, mu=0.0)
     s = self_stress(net, friction=True)
-    assert s.h == self_stress(net).h == 4
+    assert s.h == self_stress(net).h == self_stress(net, friction=False).h == 4
     assert not s.span.reshape(-1, 2)[:, 1].any()
 
 

@@ -95,3 +95,11 @@ def test_spread_and_ensemble_follow_the_network():
     assert ens.samples.shape[2] == 2  # frictional: (r_n, r_t) per contact
     with pytest.raises(OptionError, match=r"3D Coulomb cones are not polyhedral.*friction=False"):
         sample_forces(library.sphere_in_corner())
+
+
+def test_self_stress_follows_the_network():
+    from contactopt.static.nullspace import self_stress
+
+    net = library.disk_four_walls()  # mu = 0.5 from the argument: frictional count, h = 5 (DESIGN section 2)
+    assert self_stress(net).h == 5 and self_stress(net, friction=False).h == 2
+    assert self_stress(library.disk_four_walls(mu=0.0)).h == 2

@@ -83,14 +83,18 @@ def cone_span(network: ContactNetwork, friction: bool = False) -> NDArray[np.boo
     return span.ravel()
 
 
-def self_stress(network: ContactNetwork, friction: bool = False, basis: str = "auto") -> SelfStress:
+def self_stress(network: ContactNetwork, friction: bool | None = None, basis: str = "auto") -> SelfStress:
     """Dimension, and for small problems an orthonormal basis, of the self-stress space.
 
     Parameters
     ----------
     network : ContactNetwork
-    friction : bool
-        Frictionless (normal columns) or frictional (all components, rotations).
+    friction : bool or None
+        Frictionless (normal columns) or frictional (all components,
+        rotations). None (default): as the network says, frictional when its
+        ``mu > 0`` came from a source (:attr:`ContactNetwork.friction_source`).
+        An explicit True is a count, not a solve, and is allowed with ``mu =
+        0``: those contacts' cones span only ``r_n`` (:func:`cone_span`).
     basis : {"auto", "dense", "none"}
         ``"auto"``: a dense-SVD basis when ``n_dof * |S| <= DENSE_LIMIT``;
         ``"dense"``: always; ``"none"``: dimension only.
@@ -112,12 +116,14 @@ def self_stress(network: ContactNetwork, friction: bool = False, basis: str = "a
     Examples
     --------
     >>> from contactopt.library import disk_four_walls
-    >>> s = self_stress(disk_four_walls())
+    >>> s = self_stress(disk_four_walls(), friction=False)
     >>> s.h, s.basis.shape
     (2, (4, 2))
     """
     if basis not in BASIS_CHOICES:
         raise OptionError(f"self_stress: basis={basis!r}; expected one of {', '.join(BASIS_CHOICES)}")
+    if friction is None:
+        friction = network.friction_source is not None
     H = equilibrium_matrix(network, friction)
     m = network.dim if friction else 1
     span = cone_span(network, friction)
