@@ -114,7 +114,8 @@ class BoundsReport:
     failed : ndarray of int
         Contacts where a solve ended without an answer.
     n_solves : int
-        LPs/SOCPs actually solved (shortcuts excluded).
+        LPs/SOCPs actually solved: the feasibility solve, the group
+        zero-lower-bound LPs and the per-contact ones (shortcuts excluded).
     n_shortcuts : int
         Bounds obtained without a solve (``lo = 0`` from a previous solution,
         ``hi = inf`` from a ray).
