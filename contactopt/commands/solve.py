@@ -33,7 +33,8 @@ max(|f|, |tau|/R) / <N>), ``equilibrium_residual_abs`` (force unit),
 ``structure`` (``n_dof``, ``rank``, ``h``, ``k``, ``rank_method``,
 ``rank_tol``, ``n_rattlers``, coordination numbers; ``{"unavailable": why}``
 when it cannot be computed, null with ``--no-structure``), ``bounds`` with
-``--bounds`` (``n_unbounded``, ``mean_width`` over bounded contacts and
+``--bounds`` (``n_contacts``, ``n_computed``, ``interrupted`` (Ctrl-C: the
+bounds done so far), ``n_unbounded``, ``mean_width`` over bounded contacts and
 ``max_width``, in the force unit; or ``{"unavailable": why}``), ``out`` (the
 written path or null).
 
@@ -55,11 +56,14 @@ import signal
 import sys
 import time
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
 from ._format import error_line, num
+
+if TYPE_CHECKING:
+    from ..static.bounds import ForceBounds
 from ._input import (
     add_detect_arguments,
     add_friction_argument,
@@ -135,10 +139,13 @@ def _optional(compute: Callable[[], T]) -> tuple[T | None, str | None]:
         return None, error_line(exc)
 
 
-def _bounds_summary(lo: np.ndarray, hi: np.ndarray) -> dict[str, Any]:
-    fin = np.isfinite(hi)
+def _bounds_summary(bounds: ForceBounds) -> dict[str, Any]:
+    lo, hi, rep = bounds.lo, bounds.hi, bounds.report
+    fin = np.isfinite(hi) & np.isfinite(lo)
     width = hi[fin] - lo[fin]
-    return {"n_unbounded": int((~fin).sum()),
+    return {"n_unbounded": int(np.isposinf(hi).sum()),
+            "n_computed": int((np.isfinite(lo) & ~np.isnan(hi)).sum()), "n_contacts": int(lo.size),
+            "interrupted": bool(rep.interrupted),
             "mean_width": float(width.mean()) if width.size else None,
             "max_width": float(width.max()) if width.size else None}
 
@@ -204,13 +211,13 @@ def run(args: argparse.Namespace) -> int:
     elif text:
         print("  structure: skipped (--no-structure)")
     if args.bounds:
-        # progress= is passed only when wanted: the default (False) is the quiet run
-        progress_kw: dict[str, Any] = {"progress": True} if args.progress or sys.stderr.isatty() else {}
-        bounds, why = _optional(lambda: force_bounds(net, friction=friction, **progress_kw))
-        out["bounds"] = b = {"unavailable": why} if bounds is None else _bounds_summary(*bounds)
+        show = args.progress or sys.stderr.isatty()
+        bounds, why = _optional(lambda: force_bounds(net, friction=friction, progress=show))
+        out["bounds"] = b = {"unavailable": why} if bounds is None else _bounds_summary(bounds)
         if text:
             print(f"  force bounds: unavailable ({why})" if bounds is None else
-                  f"  force bounds: {b['n_unbounded']} contacts unbounded above; mean width "
+                  f"  force bounds{' (interrupted)' if b['interrupted'] else ''}: {b['n_computed']} of "
+                  f"{b['n_contacts']} contacts, {b['n_unbounded']} unbounded above; mean width "
                   f"{num(b['mean_width'])} {fu}, max {num(b['max_width'])} {fu}")
     if args.json:
         json.dump(out, sys.stdout, indent=2, default=float)
