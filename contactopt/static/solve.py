@@ -21,9 +21,17 @@ Methods
 -------
 ``"transfer"`` (the paper's relaxation, projected Gauss--Seidel on NNLS),
 ``"transfer_accel"`` (its accelerated variant), ``"clarabel"``, ``"osqp"``,
-``"highs"`` (scipy's linprog), ``"cvxpy"`` and ``"scipy_nnls"``. Defaults:
-``nnls -> transfer``, ``feasibility -> highs`` (frictionless or 2D; Clarabel
-for 3D cones), the selections -> ``clarabel``.
+``"highs"`` (scipy's linprog), ``"cvxpy"`` and ``"scipy_nnls"``. Default:
+``clarabel`` for every formulation, by measurement
+(``benchmarks/static_defaults.py``, table in docs/static.md, "Default
+methods"): over the full Fig. 8 network and the seven DEM samples of
+tests/data, with and without friction, at ``tol=1e-6``, Clarabel is the only
+method that reaches the tolerance (or proves infeasibility) on all 15
+problems for ``nnls`` and the fastest of those that do for the others
+(feasibility 7.9 s in all against 33.7 s for cvxpy; HiGHS has no 3D cones
+and took 161 s on Fig. 8). The paper's relaxation is ``method="transfer"``
+(the demo runs it); it is faster than Clarabel on the frictionless Fig. 8
+lattice but misses 1e-6 within 20 000 sweeps on five frictional packings.
 
 Which admissible forces a method returns
 ----------------------------------------
@@ -117,13 +125,10 @@ COMMON_OPTIONS = {
 }
 
 
-def default_method(formulation: str, problem: StaticProblem) -> str:
-    """The documented default method of a formulation (module docstring)."""
-    if formulation == "nnls":
-        return "transfer"
-    if formulation == "feasibility":
-        dim = problem.dofs.particle_translation.shape[1]
-        return "highs" if (problem.m == 1 or dim == 2) else "clarabel"
+def default_method(formulation: str) -> str:
+    """The documented default method of a formulation: ``"clarabel"`` for all (module docstring)."""
+    if formulation not in FORMULATIONS:
+        raise OptionError(f"default_method: unknown formulation {formulation!r}; available: {', '.join(FORMULATIONS)}")
     return "clarabel"
 
 
@@ -206,7 +211,7 @@ def solve_static(
                              f_ref=opts.get("f_ref"), tangential_stiffness=opts.get("tangential_stiffness"))
     if formulation == "min_compliance" and problem.compliance is None:
         raise OptionError("solve_static: formulation 'min_compliance' needs options={'stiffness': k_n}")
-    method = default_method(formulation, problem) if method is None else method
+    method = default_method(formulation) if method is None else method
     backend = _backend(method)
     valid = {**COMMON_OPTIONS, **backend.OPTIONS}
     unknown = sorted(set(opts) - set(valid))
