@@ -109,7 +109,7 @@ def test_solve_progress_and_clean_interrupt(tmp_path: Path) -> None:
     src = tmp_path / "fig8.npz"
     co.write(fig8_network(40, 30, seed=0), src)
     out = tmp_path / "stopped.npz"
-    proc = subprocess.Popen([sys.executable, "-m", "contactopt.cli", "solve", str(src), "--progress", "--tol",
+    proc = subprocess.Popen([sys.executable, "-m", "contactopt.cli", "solve", str(src), "--method", "transfer", "--progress", "--tol",
                              "1e-15", "--max-iter", "100000000", "--out", str(out), "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "MPLBACKEND": "Agg"})

@@ -138,16 +138,22 @@ def test_bounds_progress(tmp_path: Path, capsys: pytest.CaptureFixture[str], mon
     net = fig8_network(nx=5, ny=4, seed=1)
     co.write(net, src)
     calls: list[dict[str, Any]] = []
+    real = BOUNDS.force_bounds
 
-    def force_bounds(network: co.ContactNetwork, **kwargs: Any) -> tuple[np.ndarray, np.ndarray]:
+    def force_bounds(network: co.ContactNetwork, **kwargs: Any) -> Any:
         calls.append(kwargs)
-        return np.zeros(network.n_contacts), np.full(network.n_contacts, np.inf)
+        return real(network, **kwargs)
 
     monkeypatch.setattr(BOUNDS, "force_bounds", force_bounds)
     rep = _json(capsys, ["solve", str(src), "--method", "clarabel", "--bounds", "--json", "--no-structure", *flag])
     assert [c.get("progress", False) for c in calls] == [want]  # stderr is not a terminal under pytest
     assert calls[0]["friction"] is False
-    assert rep["bounds"]["n_unbounded"] == net.n_contacts
+    lo, hi = real(net, friction=False)
+    b = rep["bounds"]
+    assert (b["n_contacts"], b["n_computed"], b["interrupted"]) == (net.n_contacts, net.n_contacts, False)
+    assert b["n_unbounded"] == int(np.isposinf(hi).sum())
+    fin = np.isfinite(hi)
+    assert b["max_width"] == pytest.approx(float((hi[fin] - lo[fin]).max()), rel=1e-6)
 
 
 def test_no_contacts_then_detect(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

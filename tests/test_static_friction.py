@@ -44,7 +44,7 @@ def test_same_dumps_without_mu_are_frictionless_and_refuse_friction():
     res = solve_static(net, method="clarabel")
     assert not res.friction and res.r.shape == (net.n_contacts, 1)
     assert res.summary()["friction_source"] is None
-    with pytest.raises(OptionError, match=r"solve_static: friction=True but the network read from .*particles\.dump"
+    with pytest.raises(OptionError, match=r"solve_static: friction=True \(--friction\) but the network read from .*particles\.dump"
                                           r".*has no friction coefficient.*contactopt\.read\(path, mu=0\.4\) "
                                           r"\(command line: --option mu=0\.4\)"):
         solve_static(net, friction=True)
