@@ -1,14 +1,17 @@
-"""Counting: rank of H (dense SVD and SuiteSparseQR), h, k on textbook cases, rattlers, coordination."""
+"""Counting: rank of H (dense SVD, the sparse scipy route, SuiteSparseQR), h, k on textbook cases, rattlers, coordination."""
 
 from __future__ import annotations
 
 import importlib.util
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 import scipy.sparse as sp
 
+import contactopt
 from contactopt import ContactNetwork, Wall, equilibrium_matrix
 from contactopt.library import (
     TEXTBOOK_CASES,
@@ -21,14 +24,22 @@ from contactopt.library import (
     square_packing,
 )
 from contactopt.structure import (
+    RANK_GAP,
+    RankGapError,
     coordination,
     force_carrying,
     geometric_contacts,
     numerical_rank,
+    rank_report,
     rattlers,
     self_stress_basis,
     structure,
 )
+
+STRUCTURE = sys.modules["contactopt.structure"]
+DATA = Path(__file__).resolve().parent / "data"
+DEM = ["lammps_2d_N500", "lammps_3d_N500", "liggghts_3d_N500", "liggghts_walls_3d", "lmgc90_2d_N1000",
+       "yade_3d_N500"]
 
 HAVE_SPQR = importlib.util.find_spec("sparseqr") is not None
 needs_spqr = pytest.mark.skipif(
@@ -87,7 +98,7 @@ def test_hand_counts_rederived():
     assert z.shape == (4, 2)
     # 2 x 2 square packing between walls, frictionless: x and y decouple into 4 lines of 2 disks and
     # 3 contacts; each line's 2 x 3 block has rank 2, so rank 8 = n_dof (k = 0) and h = 12 - 8 = 4.
-    s = structure(square_packing(2))
+    s = structure(square_packing(2), friction=False)
     assert (s.n_dof, s.n_contacts, s.rank, s.h, s.k) == (8, 12, 8, 4, 0)
 
 
@@ -164,12 +175,113 @@ def test_spqr_and_dense_svd_agree_on_equilibrium_matrices(friction):
         assert numerical_rank(H, "spqr")[0] == numerical_rank(H, "svd")[0]
 
 
+# ------------------------------------------- the sparse route (scipy only)
+
+
+def _equilibrium_matrices():
+    for net in (fig8_network(nx=8, ny=6, seed=2), random_network(n=27, dim=3, seed=3, load="gravity"),
+                random_network(n=25, dim=2, seed=4, boundary="periodic"),
+                random_network(n=27, dim=3, seed=5, boundary="periodic"), *(f() for f in TEXTBOOK_CASES.values())):
+        for friction in (False, True):
+            yield equilibrium_matrix(net, friction)
+
+
+@pytest.mark.parametrize("block_svd_limit", [250_000, 0])
+def test_sparse_route_and_dense_svd_agree(monkeypatch, block_svd_limit):
+    # 0: every block goes through the Gram null-space search, however small
+    monkeypatch.setattr(STRUCTURE, "DENSE_RANK_LIMIT", block_svd_limit)
+    for m, n, r, seed in [(60, 90, 40, 0), (120, 80, 55, 1), (200, 260, 150, 2), (300, 500, 120, 3)]:
+        A = rank_deficient(m, n, r, seed)
+        assert rank_report(A, "sparse").rank == r
+        assert rank_report(A.T.tocsr(), "sparse").rank == r
+    for H in _equilibrium_matrices():
+        rep, ref = rank_report(H, "sparse"), rank_report(H, "svd")
+        assert rep.rank == ref.rank, H.shape
+        assert rep.tol == pytest.approx(ref.tol, rel=1e-5)  # same tolerance rule, s_max by Lanczos
+        assert rep.fallback_blocks == 0
+
+
+# the dense SVD of the frictional H of the 3D samples and of LMGC90 (> 4e6 entries) takes 5-10 s each
+SLOW_SVD = {"lammps_3d_N500", "liggghts_3d_N500", "yade_3d_N500", "lmgc90_2d_N1000"}
+
+
+@pytest.mark.parametrize("name,friction", [
+    pytest.param(name, fr, marks=[pytest.mark.slow] if fr and name in SLOW_SVD else [])
+    for name in DEM for fr in (False, True)])
+def test_sparse_route_and_dense_svd_agree_on_dem_samples(name, friction):
+    net = contactopt.read(str(DATA / name))
+    H = equilibrium_matrix(net, friction=friction)
+    rep = rank_report(H, "sparse")
+    assert rep.fallback_blocks == 0 and rep.sparse_blocks >= 1
+    assert rep.rank == rank_report(H, "svd").rank
+    if rep.zero_max is not None:  # the gap test held: zero and nonzero singular values far apart
+        assert rep.zero_max <= rep.tol < RANK_GAP * rep.tol <= rep.nonzero_min
+
+
+def test_full_fig8_rank():
+    # issue 10: 29 988 (13 mechanisms), as SuiteSparseQR and 13 zero eigenvalues of H H^T by eigsh give
+    t0 = time.perf_counter()
+    s = structure(fig8_network())
+    assert (s.friction, s.n_dof, s.rank, s.k) == (False, 30001, 29988, 13)
+    assert s.rank_method == "sparse shift-invert" and s.extra["rank"]["fallback_blocks"] == 0
+    assert time.perf_counter() - t0 < 60
+
+
+def test_large_full_lattice_hand_count_without_spqr(monkeypatch):
+    # the full 100 x 75 lattice (22 426 contacts): rank = n_dof (2 n + 1; 3 n + 1 frictional), no sparseqr
+    monkeypatch.setitem(sys.modules, "sparseqr", None)
+    net = fig8_network(nx=100, ny=75, removal=0.0)
+    n = 7500
+    s = structure(net, friction=False)
+    assert (s.rank, s.k, s.h) == (2 * n + 1, 0, net.n_contacts - 2 * n - 1)
+    assert s.rank_method == "sparse shift-invert"
+    s1 = structure(net, friction=True)
+    assert (s1.rank, s1.k) == (3 * n + 1, 0)
+
+
+def _near_dependent(delta: float) -> sp.csr_matrix:
+    """H of a small lattice plus one row = (row 0 + row 1) + delta e_0: one singular value ~ delta."""
+    H = sp.csr_matrix(equilibrium_matrix(fig8_network(nx=8, ny=6, seed=2)))
+    extra = H[0] + H[1] + delta * sp.csr_matrix(([1.0], ([0], [int(H[0].indices[0])])), shape=(1, H.shape[1]))
+    return sp.vstack([H, extra]).tocsr()
+
+
+def test_gap_test_falls_back_to_dense_svd_or_raises(monkeypatch):
+    monkeypatch.setattr(STRUCTURE, "DENSE_RANK_LIMIT", 0)
+    clean = rank_report(_near_dependent(0.0), "sparse")
+    assert clean.fallback_blocks == 0 and clean.rank == rank_report(_near_dependent(0.0), "svd").rank
+    A = _near_dependent(clean.tol * 30)
+    s = np.linalg.svd(A.toarray(), compute_uv=False)
+    tol = max(A.shape) * np.finfo(float).eps * s[0]
+    assert np.any((s > tol) & (s < RANK_GAP * tol))  # a singular value inside the gap
+    rep = rank_report(A, "sparse")
+    assert rep.fallback_blocks == 1 and rep.rank == int(np.sum(s > tol)) == clean.rank + 1
+    monkeypatch.setattr(STRUCTURE, "DENSE_FALLBACK_LIMIT", 0)
+    with pytest.raises(RankGapError, match=r"lies in the gap|did not settle outside the gap"):
+        rank_report(A, "sparse")
+
+
+def test_spqr_hidden_gives_a_clear_error_and_auto_needs_no_spqr(monkeypatch):
+    monkeypatch.setitem(sys.modules, "sparseqr", None)
+    H = equilibrium_matrix(fig8_network(nx=30, ny=20, seed=1))
+    assert H.shape[0] * H.shape[1] > STRUCTURE.DENSE_RANK_LIMIT
+    with pytest.raises(ImportError, match=r"rank_method='auto'") as err:
+        numerical_rank(H, "spqr")
+    assert "method='svd'" not in str(err.value)
+    rank, method, tol = numerical_rank(H)
+    assert method == "sparse shift-invert" and tol > 0
+    assert rank == numerical_rank(H, "svd")[0]
+
+
 def test_numerical_rank_edge_cases():
     assert numerical_rank(sp.csr_matrix((0, 5))) == (0, "dense SVD", 0.0)
     assert numerical_rank(sp.csr_matrix((5, 0)), "spqr") == (0, "SuiteSparseQR", 0.0)
+    assert numerical_rank(sp.csr_matrix((4, 0)), "sparse") == (0, "sparse shift-invert", 0.0)
     assert numerical_rank(np.zeros((3, 4)), "svd")[0] == 0
+    assert numerical_rank(sp.csr_matrix((3, 4)), "sparse")[0] == 0  # all rows zero
     assert numerical_rank(np.eye(4))[1] == "dense SVD"  # auto picks the SVD for small problems
-    with pytest.raises(ValueError, match=r"numerical_rank: unknown method 'lu'; expected 'auto', 'svd' or 'spqr'"):
+    with pytest.raises(ValueError, match=r"numerical_rank: unknown method 'lu'; expected 'auto', 'svd', 'sparse' "
+                       r"or 'spqr'"):
         numerical_rank(np.eye(2), "lu")
     with pytest.raises(ValueError, match=r"unknown method .lu."):
         numerical_rank(np.zeros((0, 2)), "lu")
@@ -246,3 +358,35 @@ def test_structure_uses_one_rattler_rule():
         assert s.coordination["n_rattlers"] == s.rattlers.size
         assert s.rattlers.tolist() == rattlers(net, friction=friction).tolist()
     assert structure(net, False).rattlers.size > structure(net, True).rattlers.size
+
+
+def test_friction_none_is_as_the_network_says():
+    dem = contactopt.read(str(DATA / "lammps_2d_N500"))  # mu 0.4 from params.json
+    assert dem.friction_source is not None
+    s = structure(dem)
+    assert s.friction and s.m == 2 and s.as_dict()["friction"] is True
+    assert s.rank == structure(dem, friction=True).rank != structure(dem, friction=False).rank
+    lattice = fig8_network(nx=6, ny=5)  # mu 0, no source
+    s0 = structure(lattice)
+    assert not s0.friction and s0.m == 1 and s0.as_dict()["friction"] is False
+    assert "frictionless" in str(s0)
+
+
+@pytest.mark.parametrize("friction", [False, True])
+def test_one_rattler_rule_with_forces(friction):
+    net = contactopt.read(str(DATA / "lmgc90_2d_N1000"))  # 12 of its 1434 touching contacts carry no force
+    s = structure(net, friction=friction)
+    expected = rattlers(net, force_carrying(net), friction=friction)
+    assert s.rattlers.tolist() == expected.tolist()
+    assert s.coordination["n_rattlers"] == s.coordination_force["n_rattlers"] == s.rattlers.size
+    # the geometric report counts geometric contacts among the same non-rattlers
+    alive = np.ones(net.n_particles, dtype=bool)
+    alive[s.rattlers] = False
+    i, j = net.pairs[:, 0], net.pairs[:, 1]
+    pp = ~net.is_wall_contact
+    live = geometric_contacts(net) & pp & alive[j] & alive[np.where(pp, i, 0)]
+    assert s.coordination["z_nonrattler"] == pytest.approx(2 * live.sum() / max(alive.sum(), 1))
+    # frictional packing: z_min = 3 frictionless removes every particle, z_min = 2 keeps most
+    assert (s.rattlers.size == net.n_particles) != friction
+    # the force rule differs from the geometric one here: zero-force contacts exist in the file
+    assert not np.array_equal(force_carrying(net), geometric_contacts(net))
