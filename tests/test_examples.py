@@ -28,3 +28,20 @@ def test_example_runs(script: str, expect: str, tmp_path: Path) -> None:
     if script == "infeasible_mechanism.py":
         assert (tmp_path / "mechanism.png").stat().st_size > 0
 
+
+
+README = EXAMPLES.parent / "README.md"
+
+
+def test_readme_tour_runs(tmp_path: Path) -> None:
+    """The README's Python tour, as written there, runs and prints what its comments say."""
+    text = README.read_text()
+    tour = text.split("## A short tour", 1)[1].split("```python", 1)[1].split("```", 1)[0]
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.run([sys.executable, "-c", tour], capture_output=True, text=True, timeout=600, cwd=tmp_path,
+                          env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = proc.stdout
+    assert "ContactNetwork(dim=2, n_particles=2400" in out
+    assert "rank(H) =" in out and "force indeterminacy h =" in out
+    assert "infeasible" in out  # the disk on a slope has no static solution
