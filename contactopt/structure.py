@@ -212,7 +212,7 @@ def rank_report(H: sp.spmatrix | NDArray[np.float64], method: str = "auto") -> R
         return RankReport(int(np.sum(s > tol)), label, tol, s_max=float(s[0]))
     if method == "spqr":
         return _rank_spqr(H)
-    return _rank_sparse(sp.csr_matrix(H, dtype=float))
+    return _rank_sparse(sp.csr_matrix(H, dtype=float, copy=True))
 
 
 def _rank_spqr(H: sp.spmatrix | NDArray[np.float64]) -> RankReport:
@@ -378,10 +378,11 @@ def _rank_sparse(A: sp.csr_matrix) -> RankReport:
             continue
         rank += C.shape[0] - nullity
         if nullity:
-            zero_max = max(zero_max or 0.0, z_max)
-        nonzero_min = min(nonzero_min or np.inf, nz_min)
+            zero_max = z_max if zero_max is None else max(zero_max, z_max)
+        if np.isfinite(nz_min):
+            nonzero_min = nz_min if nonzero_min is None else min(nonzero_min, nz_min)
     return RankReport(
-        rank, "sparse shift-invert" if large else "dense SVD", tol, s_max=s_max, zero_max=zero_max,
+        rank, "sparse shift-invert" if len(large) > fallback else "dense SVD", tol, s_max=s_max, zero_max=zero_max,
         nonzero_min=nonzero_min, zero_rows=zero_rows, blocks=len(blocks), sparse_blocks=len(large) - fallback,
         fallback_blocks=fallback)
 

@@ -45,6 +45,26 @@ HAVE_SPQR = importlib.util.find_spec("sparseqr") is not None
 needs_spqr = pytest.mark.skipif(
     not HAVE_SPQR, reason="sparseqr (SuiteSparseQR binding, extra 'contactopt[sparse]') is not installed")
 
+
+@pytest.fixture(params=["installed", "hidden"])
+def spqr(request, monkeypatch):
+    """True: sparseqr importable; False: hidden (``sys.modules['sparseqr'] = None``), as on a fresh machine."""
+    if request.param == "installed":
+        if not HAVE_SPQR:
+            pytest.skip("sparseqr (SuiteSparseQR binding, extra 'contactopt[sparse]') is not installed")
+        return True
+    monkeypatch.setitem(sys.modules, "sparseqr", None)
+    return False
+
+
+def spqr_rank(A, spqr: bool) -> tuple[int, str, float]:
+    """SuiteSparseQR's rank when installed; hidden: the clear ImportError, then the scipy route."""
+    if spqr:
+        return numerical_rank(A, "spqr")
+    with pytest.raises(ImportError, match=r"rank_method='auto'\) \(scipy only\)"):
+        numerical_rank(A, "spqr")
+    return numerical_rank(A, "sparse")
+
 # ------------------------------------------------------------ hand counts
 
 
@@ -156,23 +176,22 @@ def test_dense_svd_rank_of_rank_deficient_matrices(m, n, r, seed):
     assert numerical_rank(A.toarray(), "svd")[0] == r  # dense input too
 
 
-@needs_spqr
 @pytest.mark.parametrize("m,n,r,seed", [(60, 90, 40, 0), (120, 80, 55, 1), (200, 260, 150, 2), (300, 500, 120, 3)])
-def test_spqr_and_dense_svd_agree(m, n, r, seed):
+def test_spqr_and_dense_svd_agree(m, n, r, seed, spqr):
     A = rank_deficient(m, n, r, seed)
-    rank_q, method, tol = numerical_rank(A, "spqr")
-    assert method == "SuiteSparseQR" and tol > 0
+    rank_q, method, tol = spqr_rank(A, spqr)
+    assert (method == "SuiteSparseQR") if spqr else method in ("sparse shift-invert", "dense SVD")  # small blocks
+    assert tol > 0
     assert rank_q == numerical_rank(A, "svd")[0] == r
-    assert numerical_rank(A.T.tocsr(), "spqr")[0] == r
+    assert spqr_rank(A.T.tocsr(), spqr)[0] == r
 
 
-@needs_spqr
 @pytest.mark.parametrize("friction", [False, True])
-def test_spqr_and_dense_svd_agree_on_equilibrium_matrices(friction):
+def test_spqr_and_dense_svd_agree_on_equilibrium_matrices(friction, spqr):
     for net in (fig8_network(nx=8, ny=6, seed=2), random_network(n=27, dim=3, seed=3, load="gravity"),
                 random_network(n=25, dim=2, seed=4, boundary="periodic")):
         H = equilibrium_matrix(net, friction)
-        assert numerical_rank(H, "spqr")[0] == numerical_rank(H, "svd")[0]
+        assert spqr_rank(H, spqr)[0] == numerical_rank(H, "svd")[0]
 
 
 # ------------------------------------------- the sparse route (scipy only)
