@@ -36,7 +36,7 @@ from .distribution import (
     two_branch_weak_moment,
     weak_strong,
 )
-from .errors import ContactoptError, FormatError, NetworkError, OptionError
+from .errors import ContactoptError, FormatError, NetworkError, OptionError, RankGapError
 from .frames import local_basis
 from .io import nearest_admissible, read, static_imbalance, write
 from .io.graph import from_networkx, to_networkx
@@ -54,11 +54,13 @@ from .stress import (
     stress_tensor,
 )
 from .structure import (
+    RankReport,
     Structure,
     coordination,
     force_carrying,
     geometric_contacts,
     numerical_rank,
+    rank_report,
     rattlers,
     self_stress_basis,
     structure,
@@ -74,7 +76,7 @@ __all__ = [
     "equilibrium_matrix", "load_vector", "mass_vector", "delassus", "dof_map", "DofMap",
     "relative_velocity", "body_residuals",
     # counting
-    "structure", "Structure", "numerical_rank", "rattlers", "coordination", "force_carrying",
+    "structure", "Structure", "numerical_rank", "rank_report", "RankReport", "rattlers", "coordination", "force_carrying",
     "geometric_contacts", "self_stress_basis",
     # static forces
     "solve_static", "StaticProblem", "StaticResult", "Status", "Mechanism", "force_bounds", "ForceBounds",
@@ -88,5 +90,5 @@ __all__ = [
     "stress_state", "StressState", "pressure_from_mean_force",
     "shear_contribution", "fabric_split",
     # errors
-    "ContactoptError", "NetworkError", "FormatError", "OptionError",
+    "ContactoptError", "NetworkError", "FormatError", "OptionError", "RankGapError",
 ]

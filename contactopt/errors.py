@@ -8,7 +8,7 @@ exception.
 
 from __future__ import annotations
 
-__all__ = ["ContactoptError", "NetworkError", "FormatError", "OptionError"]
+__all__ = ["ContactoptError", "NetworkError", "FormatError", "OptionError", "RankGapError"]
 
 
 class ContactoptError(ValueError):
@@ -25,3 +25,8 @@ class FormatError(ContactoptError):
 
 class OptionError(ContactoptError):
     """An unknown method, formulation or option key was given."""
+
+
+class RankGapError(ContactoptError):
+    """The spectrum of H has no clear gap at the rank tolerance and H is too large for a dense SVD
+    (:func:`contactopt.structure.rank_report`)."""

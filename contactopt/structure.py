@@ -63,7 +63,7 @@ import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from .assembly import dof_map, equilibrium_matrix
-from .errors import ContactoptError
+from .errors import RankGapError
 from .network import ContactNetwork
 
 __all__ = [
@@ -105,10 +105,6 @@ _MAX_STEPS = 40
 _VERIFY_TOL = 1e-3
 _MAX_IDLE = 5
 EPS = float(np.finfo(float).eps)
-
-
-class RankGapError(ContactoptError):
-    """The spectrum of H has no clear gap at the rank tolerance and H is too large for a dense SVD."""
 
 
 @dataclass(frozen=True)

@@ -107,7 +107,7 @@ def test_solve_progress_and_clean_interrupt(tmp_path: Path) -> None:
     """--progress prints the residual while the relaxation runs; Ctrl-C stops it after
     the sweep, reports the stopped iterate (exit 130) and writes it with --out."""
     src = tmp_path / "fig8.npz"
-    co.write(fig8_network(40, 30, seed=0), src)
+    co.write(fig8_network(150, 100, seed=0), src)  # long enough that the first progress line (2 s) comes mid-run
     out = tmp_path / "stopped.npz"
     proc = subprocess.Popen([sys.executable, "-m", "contactopt.cli", "solve", str(src), "--method", "transfer", "--progress", "--tol",
                              "1e-15", "--max-iter", "100000000", "--out", str(out), "--json"],

@@ -17,7 +17,7 @@ set ``{r in K : H r + F = 0}`` is a polytope/convex set of dimension at most
 :func:`contactopt.static.ensemble.sample_forces`).
 
 The dimension always comes from :func:`contactopt.structure.numerical_rank`
-(dense SVD for small H, SuiteSparseQR for large). The basis is an orthonormal
+(dense SVD for small H, the scipy sparse route with its gap test for large). The basis is an orthonormal
 one from a dense SVD (:func:`contactopt.structure.self_stress_basis`), only
 for problems with ``n_dof * |S| <= DENSE_LIMIT`` unless forced.
 """
