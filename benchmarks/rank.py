@@ -1,12 +1,14 @@
 """Rank of H: contactopt's scipy route against dense SVD and SuiteSparseQR, as ratios to a Clarabel solve.
 
 For each network (the full Fig. 8 lattice ``fig8_network()``, a 300 x 200
-lattice ``fig8_network(nx=300, ny=200)`` of about 160 000 contacts, and every
-DEM sample of ``tests/data``) the script times, in one process:
+lattice ``fig8_network(nx=300, ny=200)`` of about 160 000 contacts, every
+DEM sample of ``tests/data``, and two periodic random networks of 4000
+particles, ``random_network(n=4000, dim=2|3, seed=1, boundary="periodic")``,
+whose cell rows are dense) the script times, in one process:
 
 * the reference: ``solve_static(net, formulation="feasibility",
-  method="clarabel", friction=False)`` (issue 10's yardstick: the rank must
-  cost no more than this solve of the same network, measured in the same run);
+  method="clarabel", friction=False)`` (the yardstick: the rank should cost
+  no more than this solve of the same network, measured in the same run);
 * for the frictionless and the frictional H (``equilibrium_matrix(net,
   friction)``), each rank method:
 
@@ -32,6 +34,8 @@ Usage::
 
     python benchmarks/rank.py                      # every network
     python benchmarks/rank.py --nets fig8,lammps_2d_N500 --repeat 3
+    python benchmarks/rank.py --nets periodic_2d_4000,periodic_3d_4000 --methods sparse,svd \\
+        --out benchmarks/results/rank_periodic.json
 """
 
 from __future__ import annotations
@@ -57,14 +61,17 @@ RESULTS = Path(__file__).resolve().parent / "results" / "rank.json"
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
 DEM = ("lammps_2d_N500", "lammps_3d_N500", "liggghts_3d_N500", "liggghts_walls_3d", "lmgc90_2d_N1000",
        "yade_3d_N500")
-NETS = ("fig8", "fig8_300x200", *DEM)
+PERIODIC = ("periodic_2d_4000", "periodic_3d_4000")
+NETS = ("fig8", "fig8_300x200", *DEM, *PERIODIC)
 
 
 def network(name: str) -> Any:
     """The network called ``name`` (see :data:`NETS`)."""
     import contactopt
-    from contactopt.library import fig8_network
+    from contactopt.library import fig8_network, random_network
 
+    if name in PERIODIC:
+        return random_network(n=4000, dim=2 if "2d" in name else 3, seed=1, boundary="periodic")
     if name == "fig8":
         return fig8_network()
     if name == "fig8_300x200":

@@ -19,7 +19,13 @@ Definitions (used everywhere in contactopt)
   are ``<= tol^2`` and ``>= 1e6 tol^2`` (with ``tol^2 ~ 1e-22 lambda_max`` on
   the Fig. 8 lattice). Where it fails the block gets a dense SVD (up to
   ``DENSE_FALLBACK_LIMIT`` entries) or :class:`RankGapError` names the gap; the
-  rank is never guessed. ``"spqr"``: SuiteSparseQR (optional ``sparseqr``
+  rank is never guessed. **Dense rows** (the strain rows of a periodic cell
+  touch every contact): where ``C`` would be ``H^T`` they would make G dense
+  (n_c^2 entries), so rows with more than ``DENSE_ROW_FRACTION`` of the columns
+  nonzero are split off, ``H = [S; D]``, and ``rank(H) = rank(S) + rank(D N)``
+  with ``N`` an orthonormal basis of the null space of S (from the same search
+  on ``S^T S``, or the SVD of small blocks), the singular values of the small
+  ``D N`` under the same tolerance and gap test. ``"spqr"``: SuiteSparseQR (optional ``sparseqr``
   binding, GPL) of ``A = H^T``, its default tolerance ``20 (m + n) eps
   max_j ||A_:j||``; its rank detection (Heath's dead-column test) is not
   guaranteed.
@@ -98,6 +104,9 @@ SVD inside the sparse route (above it the sparse route is faster: 0.009 s agains
 entries on a lattice H)."""
 RANK_GAP = 1e3
 """Gap factor on singular values (1e6 on the eigenvalues of the Gram matrix)."""
+DENSE_ROW_FRACTION = 0.1
+"""Rows of H with more nonzeros than this fraction of its columns are split off (module docstring)."""
+_DENSE_ROW_MIN = 100
 RANK_SHIFT = 1e-10
 """Shift of the sparse route: ``sigma = -RANK_SHIFT * lambda_max(G)``."""
 _FIRST_K = 8
@@ -130,6 +139,8 @@ class RankReport:
     blocks, sparse_blocks, fallback_blocks : int
         Independent blocks of H; how many by the sparse route; how many
         failed the gap test and were ranked by dense SVD instead.
+    dense_rows : int
+        Dense rows split off before the blocks (a periodic cell's strain rows).
     """
 
     rank: int
@@ -142,6 +153,7 @@ class RankReport:
     blocks: int = 1
     sparse_blocks: int = 0
     fallback_blocks: int = 0
+    dense_rows: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         return {f: getattr(self, f) for f in self.__dataclass_fields__}
@@ -245,9 +257,9 @@ def _blocks(A: sp.csr_matrix) -> tuple[int, list[tuple[NDArray[np.int64], NDArra
     return A.shape[0] - nr, out
 
 
-def _gram(B: sp.csr_matrix) -> tuple[sp.csr_matrix, sp.csc_matrix]:
-    """``C`` (B or B^T, whichever has fewer rows) and ``G = C C^T``."""
-    C = B if B.shape[0] <= B.shape[1] else B.T.tocsr()
+def _gram(B: sp.csr_matrix, columns: bool = False) -> tuple[sp.csr_matrix, sp.csc_matrix]:
+    """``C`` (B or B^T, whichever has fewer rows; B^T when ``columns``) and ``G = C C^T``."""
+    C = B if (B.shape[0] <= B.shape[1] and not columns) else B.T.tocsr()
     return C, (C @ C.T).tocsc()
 
 
@@ -259,8 +271,11 @@ def _lambda_max(G: sp.spmatrix) -> float:
     return float(spla.eigsh(G, k=1, which="LA", tol=1e-6, v0=v0, return_eigenvectors=False)[0])
 
 
-def _gram_nullity(C: sp.csr_matrix, G: sp.csc_matrix, lam_max: float, tol: float) -> tuple[int, float, float]:
-    """Nullity of ``G = C C^T`` with the gap test: (nullity, largest zero s, smallest nonzero s).
+def _gram_nullity(C: sp.csr_matrix, G: sp.csc_matrix, lam_max: float, tol: float
+                  ) -> tuple[int, float, float, NDArray[np.float64]]:
+    """Nullity of ``G = C C^T`` with the gap test: (nullity, largest zero s, smallest nonzero s, basis).
+
+    The basis is orthonormal, (rows of C, nullity): the null space of ``C^T``.
 
     ``G - sigma I`` (``sigma = -RANK_SHIFT lambda_max``, SPD) is factored once
     (SuperLU, symmetric ordering). Search: block inverse iteration on ``p``
@@ -320,7 +335,7 @@ def _gram_nullity(C: sp.csr_matrix, G: sp.csc_matrix, lam_max: float, tol: float
             zero_max = max(zero_max, float(s[zero].max()))
             Z = np.hstack([Z, np.linalg.qr(deflate(V[:, zero]))[0]])
         if p == n - Z.shape[1] + int(zero.sum()):  # the search spanned the whole complement: nothing is left
-            return Z.shape[1], zero_max, nonzero_min
+            return Z.shape[1], zero_max, nonzero_min, Z
         if zero.all():
             p *= 2
             continue
@@ -332,16 +347,87 @@ def _gram_nullity(C: sp.csr_matrix, G: sp.csc_matrix, lam_max: float, tol: float
             raise RankGapError(f"Lanczos failed on a {n}-row Gram block: {exc}") from exc
         s1 = float(np.linalg.norm(C.T @ v))
         if s1 >= RANK_GAP * tol:
-            return Z.shape[1], zero_max, min(nonzero_min, s1)
+            return Z.shape[1], zero_max, min(nonzero_min, s1), Z
         idle += 1
         if idle > _MAX_IDLE:
             raise RankGapError(f"the null-space search of a {n}-row Gram block kept missing null directions")
         p = _FIRST_K
 
 
+def _dense_rows(A: sp.csr_matrix) -> NDArray[np.bool_]:
+    """Rows to split off before the sparse route (module docstring): more than ``DENSE_ROW_FRACTION`` of
+    the columns nonzero (and at least ``_DENSE_ROW_MIN``), on an H with fewer columns than nonzero rows,
+    whose Gram matrix H^T H those rows would make dense."""
+    nnz = np.diff(A.indptr)
+    dense = nnz > max(_DENSE_ROW_MIN, DENSE_ROW_FRACTION * A.shape[1])
+    if not dense.any() or dense.all() or A.shape[1] >= int(np.count_nonzero(nnz)):
+        return np.zeros(A.shape[0], dtype=bool)
+    return dense
+
+
+def _rank_split(A: sp.csr_matrix, dense: NDArray[np.bool_]) -> RankReport:
+    """Rank of ``[S; D]`` (``D`` the dense rows) as ``rank(S) + rank(D N)``, ``N`` an orthonormal basis of
+    the null space of ``S`` (module docstring): exact, since ``null([S; D]) = N null(D N)``."""
+    S, D = A[~dense], A[dense]
+    zero_rows, blocks = _blocks(S)
+    op = spla.LinearOperator((A.shape[1], A.shape[1]), matvec=lambda x: A.T @ (A @ x), dtype=float)
+    s_max = float(np.sqrt(_lambda_max(op)))
+    tol = max(A.shape) * EPS * s_max
+    rank, zero_max, nonzero_min, fallback = 0, None, None, 0
+    pieces = []
+    used = np.zeros(A.shape[1], dtype=bool)
+    for rows, cols in blocks:
+        used[cols] = True
+        B = S[rows][:, cols]
+        if B.shape[0] * B.shape[1] <= DENSE_RANK_LIMIT:
+            _, sv, Vt = sla.svd(B.toarray(), full_matrices=True)
+            rank_b = int(np.sum(sv > tol))
+            N = Vt[rank_b:].T
+        else:
+            C, G = _gram(B, columns=True)
+            try:
+                nullity, z_max, nz_min, N = _gram_nullity(C, G, _lambda_max(G), tol)
+            except RankGapError:
+                if B.shape[0] * B.shape[1] > DENSE_FALLBACK_LIMIT:
+                    raise
+                _, sv, Vt = sla.svd(B.toarray(), full_matrices=True)
+                rank_b = int(np.sum(sv > tol))
+                N = Vt[rank_b:].T
+                fallback += 1
+            else:
+                rank_b = C.shape[0] - nullity
+                if nullity:
+                    zero_max = z_max if zero_max is None else max(zero_max, z_max)
+                if np.isfinite(nz_min):
+                    nonzero_min = nz_min if nonzero_min is None else min(nonzero_min, nz_min)
+        rank += rank_b
+        pieces.append(D[:, cols] @ N)
+    pieces.append(D[:, ~used].toarray())  # columns that S does not touch are null directions of S
+    DN = np.hstack(pieces)
+    sv = sla.svdvals(DN) if DN.size else np.zeros(0)
+    if np.any((sv > tol) & (sv < RANK_GAP * tol)):
+        raise RankGapError(f"the {int(dense.sum())} dense rows of H restricted to the null space of the others "
+                           f"have a singular value in the gap ({tol:.3g}, {RANK_GAP * tol:.3g})")
+    return RankReport(rank + int(np.sum(sv > tol)), "sparse shift-invert", tol, s_max=s_max, zero_max=zero_max,
+                      nonzero_min=nonzero_min, zero_rows=zero_rows, blocks=len(blocks),
+                      sparse_blocks=sum(1 for r, c in blocks if r.size * c.size > DENSE_RANK_LIMIT) - fallback,
+                      fallback_blocks=fallback, dense_rows=int(dense.sum()))
+
+
 def _rank_sparse(A: sp.csr_matrix) -> RankReport:
     """Rank by blocks: dense SVD for small blocks, :func:`_gram_nullity` for the others."""
     A.eliminate_zeros()
+    dense = _dense_rows(A)
+    if dense.any():
+        try:
+            return _rank_split(A, dense)
+        except RankGapError:
+            if A.shape[0] * A.shape[1] > DENSE_FALLBACK_LIMIT:
+                raise
+            sv = sla.svdvals(A.toarray())
+            tol = max(A.shape) * EPS * float(sv[0])
+            return RankReport(int(np.sum(sv > tol)), "dense SVD", tol, s_max=float(sv[0]), fallback_blocks=1,
+                              dense_rows=int(dense.sum()))
     zero_rows, blocks = _blocks(A)
     small: list[NDArray[np.float64]] = []
     large: list[tuple[sp.csr_matrix, sp.csr_matrix, sp.csc_matrix, float]] = []
@@ -362,7 +448,7 @@ def _rank_sparse(A: sp.csr_matrix) -> RankReport:
     fallback = 0
     for B, C, G, lam in large:
         try:
-            nullity, z_max, nz_min = _gram_nullity(C, G, lam, tol)
+            nullity, z_max, nz_min, _ = _gram_nullity(C, G, lam, tol)
         except RankGapError as exc:
             if B.shape[0] * B.shape[1] > DENSE_FALLBACK_LIMIT:
                 raise RankGapError(

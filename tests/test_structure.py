@@ -409,3 +409,21 @@ def test_one_rattler_rule_with_forces(friction):
     assert (s.rattlers.size == net.n_particles) != friction
     # the force rule differs from the geometric one here: zero-force contacts exist in the file
     assert not np.array_equal(force_carrying(net), geometric_contacts(net))
+
+
+@pytest.mark.parametrize("block_svd_limit", [250_000, 0])
+@pytest.mark.parametrize("name", ["lammps_2d_N500", "yade_3d_N500"])
+def test_periodic_cell_rows_are_split_off(monkeypatch, name, block_svd_limit):
+    # frictionless periodic H has fewer contacts than DOFs: the d(d+1)/2 strain rows, which touch every
+    # contact, would make H^T H dense; they are split off and the rank still equals the dense SVD's
+    monkeypatch.setattr(STRUCTURE, "DENSE_RANK_LIMIT", block_svd_limit)
+    net = contactopt.read(str(DATA / name))
+    H = equilibrium_matrix(net, friction=False)
+    assert H.shape[1] < H.shape[0]
+    rep = rank_report(H, "sparse")
+    d = net.dim
+    assert rep.dense_rows == d * (d + 1) // 2
+    assert rep.rank == rank_report(H, "svd").rank
+    assert rep.tol == pytest.approx(rank_report(H, "svd").tol, rel=1e-5)
+    if block_svd_limit == 0:
+        assert rep.sparse_blocks >= 1 and rep.fallback_blocks == 0

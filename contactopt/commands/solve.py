@@ -61,9 +61,6 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import numpy as np
 
 from ._format import error_line, num
-
-if TYPE_CHECKING:
-    from ..static.bounds import ForceBounds
 from ._input import (
     add_detect_arguments,
     add_friction_argument,
@@ -75,6 +72,9 @@ from ._input import (
     require_load,
     resolve_friction,
 )
+
+if TYPE_CHECKING:
+    from ..static.bounds import ForceBounds
 
 HELP = "solve for static contact forces on a network file"
 
