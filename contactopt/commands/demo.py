@@ -3,13 +3,14 @@
 Builds the paper's Fig. 8 network (equal disks on a triangular contact
 network, 10 % of the contacts removed, top wall loaded) at a size that runs in
 about a minute, counts its indeterminacy, solves it by the paper's transfer
-relaxation (to the paper's precision, 1e-3 <N>), by its accelerated variant
-and exactly by Clarabel, bounds a sample of contact forces over all static
-solutions, measures P(N/<N>), the exponential tail and the weak network, and
-writes into ``--out``:
+relaxation (to the paper's precision, 1e-3 <N>), by its accelerated variant,
+exactly by Clarabel (feasibility: an interior point of the admissible set) and
+as the minimum-norm member of that set, bounds a sample of contact forces over
+all static solutions, measures P(N/<N>), the exponential tail and the weak
+network of each, and writes into ``--out``:
 
 * ``force_chains.png`` -- the force-chain picture (line thickness ~ N, Fig. 8);
-* ``distribution.png`` -- P(N/<N>) of the relaxation and of Clarabel, lin-log,
+* ``distribution.png`` -- P(N/<N>) of the relaxation, Clarabel and min_norm, lin-log,
   with the fitted exponential tail (Fig. 2's axes);
 * ``report.md`` and ``report.json`` -- every number below, computed in this run
   (forces in ``force_unit``, stresses in ``stress_unit``: the network's own);
@@ -86,6 +87,9 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
     log.info("Clarabel (interior point), feasibility to 1e-8 <N> ...")
     runs["clarabel"] = solve_static(net, "feasibility", "clarabel", tol=1e-8)
     log.info("  %s", runs["clarabel"])
+    log.info("minimum-norm forces (a unique, named member of the admissible set) to 1e-8 <N> ...")
+    runs["min_norm"] = solve_static(net, "min_norm", "clarabel", tol=1e-8)
+    log.info("  %s", runs["min_norm"])
 
     ref = runs["clarabel"]
     tr = runs["transfer"]
@@ -111,7 +115,7 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
     stats: dict[str, Any] = {}
     samples = {}
     fits = {}
-    for name in ("transfer", "clarabel"):
+    for name in ("transfer", "clarabel", "min_norm"):
         fs = force_sample(runs[name].network())
         tail = fit_exponential_tail(fs, seed=seed)
         ws = weak_strong(fs)
@@ -203,12 +207,15 @@ def _markdown(rep: dict[str, Any]) -> str:
         "|---|---|---|---|---|---|---|",
     ]
     for name, st in rep["statistics"].items():
-        lines.append(f"| {name} | {st['n_force_carrying']} | {st['mean_force']:.4g} | {_fmt(st['beta'])} ± "
+        lines.append(f"| {name} | {st['n_force_carrying']} | {st['mean_force']:.4g} | {_fmt(st['beta'], '.2f')} ± "
                      f"{_fmt(st['beta_err'], '.2g')} | {st['beta_fit_range'][0]:.3g}–{st['beta_fit_range'][1]:.3g} | "
                      f"{st['weak_fraction']:.3f} | {st['weak_force_share']:.3f} |")
     lines += [
         "",
-        "The paper reports beta ~ 1.4 and ~60 % weak contacts for static packings.",
+        "The paper reports beta ~ 1.4 and ~60 % weak contacts for static packings. The admissible set of this "
+        "hyperstatic network is large, and which member a method returns changes the tail (transfer: the limit of "
+        "the relaxation from zero forces; clarabel feasibility: an interior point); min_norm is the unique "
+        "minimum-norm member, the one to compare across methods.",
         "",
         "Figures: `force_chains.png` (line thickness proportional to N), `distribution.png` (P(N/<N>)).",
         f"Total time {rep['total_seconds']:.1f} s.",
