@@ -73,3 +73,17 @@ def test_problem_projection_is_the_kernel_projection(dim):
     frictionless = StaticProblem.from_network(net, False)
     q = rng.normal(size=frictionless.n_contacts)
     np.testing.assert_array_equal(frictionless.project_cone(q), np.maximum(q, 0.0))
+
+
+@pytest.mark.parametrize("backend", ["python", "numba"] if K.HAVE_NUMBA else ["python"])
+@pytest.mark.parametrize("m", [2, 3])
+def test_frictionless_cone_is_the_normal_ray(m, backend):
+    # mu = 0: the cone is {r_t = 0, r_n >= 0}; (r_n < 0, 0) goes to the apex (0 <= mu r_n = -0.0 must not count
+    # as inside), (r_n, r_t) to (max(r_n, 0), 0)
+    rng = np.random.default_rng(7)
+    x = rng.normal(size=(400, m))
+    x[:100, 1:] = 0.0
+    got = K.project_cones(x, np.zeros(400), backend=backend)
+    want = np.zeros_like(x)
+    want[:, 0] = np.maximum(x[:, 0], 0.0)
+    np.testing.assert_array_equal(got, want)

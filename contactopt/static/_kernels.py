@@ -103,7 +103,7 @@ def _project(x: np.ndarray, mu: float) -> np.ndarray:
     for k in range(1, m):
         nt += x[k] * x[k]
     nt = np.sqrt(nt)
-    if nt <= mu * rn:
+    if nt <= mu * rn and rn >= 0.0:  # rn >= 0: with mu = 0, (rn < 0, 0) is not inside (0 <= -0.0 holds)
         out[:] = x
         return out
     if mu * nt <= -rn:
