@@ -57,3 +57,9 @@ def test_local_form_of_a_global_problem():
 def test_bad_problems_are_rejected(kw, msg):
     with pytest.raises(NetworkError, match=msg):
         ContactProblem(**kw)
+
+
+def test_global_form_needs_a_symmetric_mass_matrix():
+    M = sp.csr_matrix([[2.0, 0.5], [0.0, 2.0]])
+    with pytest.raises(NetworkError, match="M is not symmetric"):
+        ContactProblem.from_global(M, sp.csr_matrix([[1.0], [0.0]]), f=[0.0, 0.0], w=[0.0], mu=0.0, m=1)

@@ -123,6 +123,9 @@ class ContactProblem:
         if Ms.shape != (n_dof, n_dof):
             raise NetworkError(f"ContactProblem.from_global: M is {Ms.shape}, H has {n_dof} rows")
         fv, wv = _vector(f, n_dof, "f"), _vector(w, n, "w")
+        asym = abs(Ms - Ms.T).max() if Ms.nnz else 0.0
+        if asym > 1e-12 * max(abs(Ms).max(), 1e-300):
+            raise NetworkError(f"ContactProblem.from_global: M is not symmetric (max |M - M^T| = {asym:.3g})")
         off = Ms - sp.diags(Ms.diagonal())
         if off.nnz == 0 or not np.any(off.data):
             d = Ms.diagonal()
@@ -133,7 +136,7 @@ class ContactProblem:
             lu = spla.splu(Ms)
             MinvH, Minvf = sp.csr_matrix(lu.solve(Hs.toarray())), lu.solve(fv)
         W = (Hs.T @ MinvH).tocsr()
-        W = ((W + W.T) * 0.5).tocsr()
+        W = ((W + W.T) * 0.5).tocsr()  # symmetric up to the round-off of the products
         return cls(W=W, q=Hs.T @ Minvf + wv, mu=np.asarray(mu, dtype=float), m=m, M=sp.csr_matrix(Ms), H=Hs,
                    f=fv, w=wv, info=dict(info or {}))
 
@@ -190,4 +193,5 @@ class ContactProblem:
     def __repr__(self) -> str:
         form = "global + local" if self.H is not None else "local"
         return (f"ContactProblem(n_contacts={self.n_contacts}, m={self.m}, {form}, nnz(W)={self.W.nnz}, "
-                f"mu in [{float(self.mu.min(initial=0.0)):g}, {float(self.mu.max(initial=0.0)):g}])")
+                f"mu in [{float(self.mu.min()) if self.mu.size else 0.0:g}, "
+                f"{float(self.mu.max()) if self.mu.size else 0.0:g}])")
