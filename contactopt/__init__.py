@@ -39,6 +39,7 @@ from .distribution import (
 from .errors import ContactoptError, FormatError, NetworkError, OptionError, RankGapError
 from .frames import local_basis
 from .io import nearest_admissible, read, static_imbalance, write
+from .io.fclib import read_fclib, write_fclib
 from .io.graph import from_networkx, to_networkx
 from .network import ContactNetwork, PeriodicCell
 from .static import Mechanism, StaticProblem, StaticResult, Status, solve_static
@@ -82,7 +83,7 @@ __all__ = [
     "solve_static", "StaticProblem", "StaticResult", "Status", "Mechanism", "force_bounds", "ForceBounds",
     "sample_forces", "Ensemble", "self_stress", "SelfStress",
     # files
-    "read", "write", "to_networkx", "from_networkx", "static_imbalance", "nearest_admissible",
+    "read", "write", "read_fclib", "write_fclib", "to_networkx", "from_networkx", "static_imbalance", "nearest_admissible",
     # statistics
     "force_sample", "ForceSample", "histogram", "FitResult", "fit_exponential_tail", "fit_power_law",
     "fit_mueth", "fit_two_branch", "compare_models", "weak_strong", "strong_network",

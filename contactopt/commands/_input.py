@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ContactoptError, NetworkError, OptionError
+from ..errors import ContactoptError, FormatError, NetworkError, OptionError
 from ..network import ContactNetwork
 from ..structure import GAP_TOL
 
@@ -75,9 +75,13 @@ def read_input(files: list[str], format_in: str | None, options: list[str]) -> C
     from .. import io as cio
 
     try:
-        return cio.read(files if len(files) > 1 else files[0], format=format_in, **parse_options(options))
+        net = cio.read(files if len(files) > 1 else files[0], format=format_in, **parse_options(options))
     except ContactoptError as exc:
         raise type(exc)(f"{' '.join(files)}: {exc}") from exc
+    if not isinstance(net, ContactNetwork):
+        raise FormatError(f"{' '.join(files)}: an FCLIB file holds one contact problem, not a contact network; "
+                          "read it with contactopt.read_fclib")
+    return net
 
 
 def resolve_friction(network: ContactNetwork, requested: bool | None, options: list[str]

@@ -25,6 +25,9 @@ format             read   write  files (module)
 ``vtp``            no     yes    ``*.vtp`` XML poly-data for ParaView (:mod:`.vtk`)
 ``lammps-data``    yes    yes    ``*.data`` LAMMPS read_data file of the particles
                                  (:mod:`.lammps_data`)
+``fclib``          yes    yes    ``*.hdf5``, ``*.h5`` FCLIB frictional contact problem; reads and
+                                 writes a :class:`~contactopt.contact.ContactProblem`, not a
+                                 network (:mod:`.fclib`)
 =================  =====  =====  ==========================================================
 
 Readers of DEM exports (lammps, liggghts, lmgc90, yade) convert each code's
@@ -45,13 +48,16 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import FormatError, OptionError
 from ..network import ContactNetwork
-from . import csv_, graph, lammps, lammps_data, liggghts, lmgc90, native, vtk, yade, yade_vtk
+from . import csv_, fclib, graph, lammps, lammps_data, liggghts, lmgc90, native, vtk, yade, yade_vtk
 from ._files import PathLike
 from .quality import Imbalance, nearest_admissible, static_imbalance
+
+if TYPE_CHECKING:
+    from ..contact.problem import ContactProblem
 
 __all__ = ["read", "write", "write_format", "FORMATS", "Format", "sniff", "static_imbalance", "Imbalance", "nearest_admissible"]
 
@@ -67,23 +73,25 @@ class Format:
     description : str
         One line for messages and docs.
     reader : callable or None
-        ``reader(paths, **options) -> ContactNetwork``; ``paths`` is the list of
-        the files (main files and sidecars) given to :func:`read`.
+        ``reader(paths, **options) -> ContactNetwork`` (a ContactProblem for
+        ``fclib``); ``paths`` is the list of the files (main files and sidecars)
+        given to :func:`read`.
     writer : callable or None
-        ``writer(network, path, **options) -> Path | list[Path]``.
+        ``writer(network, path, **options) -> Path | list[Path]`` (``fclib``:
+        ``writer(problem, path, **options)``).
     suffixes : tuple of str
         Destination suffixes that select this format in :func:`write`.
     """
 
     name: str
     description: str
-    reader: Callable[..., ContactNetwork] | None
+    reader: Callable[..., ContactNetwork | ContactProblem] | None
     writer: Callable[..., Any] | None
     suffixes: tuple[str, ...] = ()
 
 
-def _single(fn: Callable[..., ContactNetwork], name: str) -> Callable[..., ContactNetwork]:
-    def reader(paths: Sequence[Path], **options: Any) -> ContactNetwork:
+def _single(fn: Callable[..., Any], name: str) -> Callable[..., Any]:
+    def reader(paths: Sequence[Path], **options: Any) -> Any:
         main = [p for p in paths if sniff(p) == name]
         if len(main) != 1:
             raise FormatError(f"{name}: expected exactly one {name} file, got {[str(p) for p in paths]}")
@@ -118,6 +126,8 @@ FORMATS: dict[str, Format] = {
     "lammps-data": Format("lammps-data", "LAMMPS read_data file of the particles (atom_style sphere)",
                           _single(lammps_data.read_lammps_data, "lammps-data"), lammps_data.write_lammps_data,
                           (".data",)),
+    "fclib": Format("fclib", "FCLIB HDF5 frictional contact problem (a ContactProblem, not a network)",
+                    _single(fclib.read_fclib, "fclib"), fclib.write_fclib, (".hdf5", ".h5")),
 }
 
 SNIFFERS: list[Callable[[Path, str], str | None]] = [csv_.sniff, lammps.sniff, lammps_data.sniff, lmgc90.sniff, yade.sniff,
@@ -144,6 +154,8 @@ def sniff(path: PathLike) -> str | None:
     name = p.name.lower()
     if raw.startswith(b"PK") and name.endswith(".npz"):
         return "npz"
+    if raw.startswith(fclib.HDF5_SIGNATURE) or name.endswith((".hdf5", ".h5")):
+        return "fclib"
     if name.endswith(".graphml") or (head.lstrip().startswith("<?xml") and "<graphml" in head):
         return "graphml"
     for sniffer in SNIFFERS:
@@ -203,8 +215,13 @@ def _check_options(fn: Callable[..., Any], options: dict[str, Any], what: str) -
                           "(command line: --option KEY=VALUE)")
 
 
-def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None, **options: Any) -> ContactNetwork:
+def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None,
+         **options: Any) -> ContactNetwork | ContactProblem:
     """Read a contact network from a file, a list of files, or a folder.
+
+    An FCLIB file (``*.hdf5``, format ``fclib``) holds one per-step contact
+    problem, not a network: for it ``read`` returns a
+    :class:`~contactopt.contact.ContactProblem` (:func:`contactopt.read_fclib`).
 
     Parameters
     ----------
@@ -218,7 +235,7 @@ def read(path_or_paths: PathLike | Sequence[PathLike], format: str | None = None
 
     Returns
     -------
-    ContactNetwork
+    ContactNetwork, or ContactProblem for the ``fclib`` format
 
     Raises
     ------
@@ -276,12 +293,15 @@ def write_format(path: PathLike) -> str:
     return max(matches)[1]
 
 
-def write(network: ContactNetwork, path: PathLike, format: str | None = None, **options: Any) -> Any:
+def write(network: ContactNetwork | ContactProblem, path: PathLike, format: str | None = None, **options: Any) -> Any:
     """Write ``network`` to ``path``, atomically.
+
+    A :class:`~contactopt.contact.ContactProblem` can be written only as FCLIB
+    (``*.hdf5``, :func:`contactopt.write_fclib`); FCLIB holds nothing else.
 
     Parameters
     ----------
-    network : ContactNetwork
+    network : ContactNetwork, or ContactProblem for the ``fclib`` format
     path : path
         Destination file (or folder, for formats made of several files).
     format : str, optional
@@ -319,6 +339,13 @@ def write(network: ContactNetwork, path: PathLike, format: str | None = None, **
     if fmt.writer is None:
         raise OptionError(f"format {format!r} can be read but not written; writable: {_writable()} "
                           "(command line: --to FORMAT)")
+    from ..contact.problem import ContactProblem
+
+    if isinstance(network, ContactProblem) != (format == "fclib"):
+        what = type(network).__name__
+        raise FormatError(f"write: format {format!r} cannot hold a {what}; "
+                          + ("a ContactProblem is written as FCLIB (*.hdf5)" if format != "fclib"
+                             else "FCLIB files hold a per-step ContactProblem"))
     params = list(inspect.signature(fmt.writer).parameters)[2:]
     unknown = sorted(set(options) - set(params))
     if unknown:
