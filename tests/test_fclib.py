@@ -199,6 +199,8 @@ def test_frictionless_problems_round_trip_through_spacedim_2(tmp_path, storage):
     b = read_fclib(path)
     assert_identical(a, b)
     assert b.m == 1 and b.error(r_star) < 1e-14
+    c = read_fclib(write_fclib(a, tmp_path / "lcp_global.hdf5", storage=storage, form="global"))
+    assert_identical(a, c)  # W, q recomputed from the collapsed H and w
     # the file itself is a valid 2D FCLIB problem with mu = 0 and zero tangential parts
     with h5py.File(path, "r+") as fh:
         g = fh["fclib_local"]
