@@ -43,7 +43,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import NetworkError
+from ..assembly import dof_map, equilibrium_matrix, load_vector, mass_vector, relative_velocity
+from ..errors import NetworkError, OptionError
+from ..network import ContactNetwork
 from ..static._kernels import project_cones
 
 __all__ = ["ContactProblem", "ERROR_SCALINGS"]
@@ -139,6 +141,70 @@ class ContactProblem:
         W = ((W + W.T) * 0.5).tocsr()  # symmetric up to the round-off of the products
         return cls(W=W, q=Hs.T @ Minvf + wv, mu=np.asarray(mu, dtype=float), m=m, M=sp.csr_matrix(Ms), H=Hs,
                    f=fv, w=wv, info=dict(info or {}))
+
+    @classmethod
+    def from_network(
+        cls, network: ContactNetwork, dt: float, friction: bool | None = None, e_n: float = 0.0, e_t: float = 0.0,
+    ) -> ContactProblem:
+        """The Moreau--Jean step problem of ``network`` over a time step ``dt`` (module docstring).
+
+        The network's contacts are the active ones; its ``velocities``,
+        ``spins`` and the boundaries' ``velocity`` are ``v^-`` (a loaded
+        boundary DOF's velocity is its current one, a driven DOF's the imposed
+        one, a fixed DOF's zero); its loads (gravity included) are ``F``.
+        ``f = M v^- + dt F``; ``w`` holds the driven boundaries' contribution
+        to ``u`` plus Newton's restitution ``E u^-`` on the closing contacts
+        (``u^-_n < 0``), ``E = diag(e_n, e_t, ...)``, so that the law holds on
+        ``u~ = u^+ + E u^-`` (paper Sec. II).
+
+        Parameters
+        ----------
+        network : ContactNetwork
+        dt : float
+            Time step (> 0).
+        friction : bool or None
+            None: as the network says (:meth:`ContactNetwork.resolve_friction`).
+        e_n, e_t : float
+            Normal and tangential restitution coefficients, in [0, 1].
+
+        Raises
+        ------
+        NetworkError
+            A stress-controlled periodic cell (no inertia), bad ``dt`` or restitution.
+        """
+        if not (np.isfinite(dt) and dt > 0):
+            raise OptionError(f"ContactProblem.from_network: dt must be a positive number, got {dt}")
+        for name, e in (("e_n", e_n), ("e_t", e_t)):
+            if not (0.0 <= e <= 1.0):
+                raise OptionError(f"ContactProblem.from_network: {name} must be in [0, 1], got {e}")
+        fr = network.resolve_friction(friction, "ContactProblem.from_network")
+        m = network.dim if fr else 1
+        dofs = dof_map(network, fr)
+        H = equilibrium_matrix(network, fr)
+        M = mass_vector(network, fr)
+        v = np.zeros(dofs.n_dof)
+        v[dofs.particle_translation.ravel()] = network.velocities.ravel()
+        if dofs.particle_rotation is not None:
+            v[dofs.particle_rotation.ravel()] = network.spins.ravel()
+        driven = np.zeros((network.n_boundaries, network.dim))
+        for k, b in enumerate(network.boundaries):
+            for ax, kind in enumerate(b.dofs):
+                if kind == "driven":
+                    driven[k, ax] = b.velocity[ax]
+                elif kind == "loaded":
+                    v[(dofs.body == network.n_particles + k) & (dofs.component == ax) & (dofs.kind == 0)] = \
+                        b.velocity[ax]
+        w = relative_velocity(network, np.zeros((network.n_particles, network.dim)),
+                              boundary_velocities=driven)[:, :m].ravel()
+        u_minus = (H.T @ v + w).reshape(-1, m)
+        closing = u_minus[:, 0] < 0
+        E = np.r_[e_n, np.full(m - 1, e_t)]
+        w_total = w + (u_minus * E * closing[:, None]).ravel()
+        f = M * v + dt * load_vector(network, fr)
+        return cls.from_global(sp.diags(M), H, f, w_total, network.mu, m, info={
+            "source": network.meta.get("source", "network"), "dt": dt, "e_n": e_n, "e_t": e_t, "friction": fr,
+            "friction_source": network.friction_source if fr else None, "n_closing": int(closing.sum()),
+            "force_unit": network.force_unit})
 
     # ------------------------------------------------------------------ sizes
     @property
