@@ -1,0 +1,75 @@
+"""The convex (Anitescu) relaxation and the fixed point that turns it into Coulomb's law.
+
+Relaxation with shift ``s`` (``s_a = (s_a, 0, ...)`` on the normal entries):
+
+.. math::  \\min_{r \\in K} \\tfrac12 r^T W r + (q + s)^T r,
+
+whose optimality conditions are ``r in K``, ``W r + q + s in K*``, ``r .
+(W r + q + s) = 0``. With ``s = 0`` it is the associated law: a sliding
+contact separates, ``u_n = mu ||u_t||`` (formulation ``"anitescu"``). The
+fixed point ``s_a = mu_a ||u_t,a||`` of the previous solution makes ``W r + q
++ s = u~`` (De Saxce's modified velocity) at convergence: the true Coulomb
+law (formulation ``"coulomb"``). Convergence is not guaranteed; the loop
+stops when contactopt's Siconos-scaled Coulomb error is <= ``tol`` (status
+``solved``), when a convex solve fails, or after ``max_iter`` solves
+(status ``max_iter``). Without friction the two coincide (``"lcp"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..static.result import RawSolution, Status
+from .problem import ContactProblem
+from .result import relaxation_error
+
+__all__ = ["MAX_SOLVES", "fixed_point"]
+
+MAX_SOLVES = 100
+"""Default cap on the convex solves of the fixed point."""
+
+ConvexSolve = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], Status, str, int]]
+"""``shifted q -> (r, status, backend message, inner iterations)``."""
+
+
+def fixed_point(problem: ContactProblem, convex: ConvexSolve, tol: float, max_iter: int | None,
+                use_fixed_point: bool, name: str) -> RawSolution:
+    """Solve the relaxation once, or iterate the shift to Coulomb (module docstring)."""
+    m = problem.m
+    frictional = m > 1 and bool(np.any(problem.mu > 0))
+    formulation = "lcp" if m == 1 else ("coulomb" if use_fixed_point else "anitescu")
+    cap = (MAX_SOLVES if max_iter is None else int(max_iter)) if (use_fixed_point and frictional) else 1
+    q = problem.q.copy()
+    history: list[float] = []
+    inner = 0
+    r = np.zeros(problem.n)
+    status, msg = Status.MAX_ITER, ""
+    for k in range(cap):
+        r, status, msg, it = convex(q)
+        inner += it
+        if status not in (Status.SOLVED, Status.INACCURATE) or not np.all(np.isfinite(r)):
+            break
+        u = problem.velocity(r)
+        err = relaxation_error(problem, r, u) if formulation == "anitescu" else problem.error(r, "siconos", u)
+        history.append(err)
+        if err <= tol or cap == 1:
+            break
+        if k == cap - 1:
+            status = Status.MAX_ITER
+            break
+        U = u.reshape(problem.n_contacts, m)
+        q = problem.q.copy()
+        q[::m] += problem.mu * np.linalg.norm(U[:, 1:], axis=1)
+    solves = max(len(history), 1)
+    info = {"formulation": formulation, "inner_iterations": inner, "backend_message": msg,
+            "fixed_point_errors": history}
+    if status is Status.MAX_ITER and history:
+        msg = f"{name}: fixed point on s = mu ||u_t|| not converged after {solves} solves (error {history[-1]:.2e})"
+    elif history:
+        msg = f"{name}: {solves} convex solve(s), last {msg}, error {history[-1]:.2e}"
+    else:
+        msg = f"{name}: convex solve failed ({msg})"
+    return RawSolution(r, status, msg, solves, info)
