@@ -22,9 +22,12 @@ static transfer relaxation) is one of
 ``rho = -q_n / (W_nn + mu e W_nt)``; the sign is the one for which ``e u_t <=
 0``. ``m = 3``: ``e = (cos t, sin t)``; ``u_n = 0`` gives ``rho(t) = -q_n /
 (W d)_n`` with ``d = (1, mu e)``, and the sliding condition is the root of
-``g(t) = u_t(t) x e(t)`` (cross product) with ``u_t . e < 0``: ``g`` is
-sampled at :data:`N_ANGLES` angles, every sign change is bisected to the
-last bit of ``t``, and the root of smallest local error is kept. Should no
+``g(t) = u_t(t) x e(t)`` (cross product) with ``u_t . e < 0``. A contact
+that was sliding is first tried in the bracket of half-width
+:data:`WARM_ANGLE` about its previous angle; otherwise, or if that fails,
+``g`` is sampled at :data:`N_ANGLES` angles. Every sign change is refined by
+Illinois false position to the last bit of ``t``, and the root of smallest
+local error is kept. Should no
 candidate reach :data:`LOCAL_TOL` (a root pair closer than the sampling), the
 scan is repeated at :data:`N_ANGLES_FINE` angles; the answer is always the
 candidate (separation, projected sticking guess, previous reaction, sliding
@@ -51,17 +54,19 @@ import numpy as np
 from ..errors import OptionError
 from ..static._kernels import HAVE_NUMBA, _project
 
-__all__ = ["Kernels", "kernels", "local_solve", "LOCAL_TOL", "N_ANGLES", "N_ANGLES_FINE"]
+__all__ = ["Kernels", "kernels", "local_solve", "LOCAL_TOL", "N_ANGLES", "N_ANGLES_FINE", "WARM_ANGLE"]
 
 if HAVE_NUMBA:
     import numba
 
-LOCAL_TOL = 1e-15
+LOCAL_TOL = 1e-14
 """Local error at which a 3D candidate is accepted without further search."""
 N_ANGLES = 48
 """Sampled sliding angles of the 3D local solver."""
 N_ANGLES_FINE = 1024
 """Sampled sliding angles of its second, finer scan."""
+WARM_ANGLE = 0.05
+"""Half-width (radians) of the first bracket, about the angle of a contact that was sliding."""
 
 
 class Kernels(NamedTuple):
@@ -150,34 +155,55 @@ def _slide3(W: np.ndarray, q: np.ndarray, mu: float, t: float) -> tuple[np.ndarr
     return r, u1 * s - u2 * c, u1 * c + u2 * s, rho > 0.0
 
 
+def _refine3(W: np.ndarray, q: np.ndarray, mu: float, lo: float, hi: float, glo: float, ghi: float) -> float:
+    """Root of the sliding function in ``[lo, hi]`` (``glo``, ``ghi`` of opposite signs): Illinois false
+    position, to the last bit of the angle."""
+    side = 0
+    t = lo
+    for _ in range(200):
+        t = (lo * ghi - hi * glo) / (ghi - glo)
+        if not lo < t < hi:
+            t = 0.5 * (lo + hi)
+            if not lo < t < hi:
+                break
+        _, gt, _, ok = _slide3(W, q, mu, t)
+        if not ok or gt == 0.0:
+            break
+        if (gt < 0.0) == (glo < 0.0):
+            lo, glo = t, gt
+            if side == -1:
+                ghi *= 0.5
+            side = -1
+        else:
+            hi, ghi = t, gt
+            if side == 1:
+                glo *= 0.5
+            side = 1
+    return t
+
+
+def _bracket3(W: np.ndarray, q: np.ndarray, mu: float, t0: float, t1: float, best: np.ndarray,
+              best_err: float) -> float:
+    """Refine a sign change of the sliding function on ``[t0, t1]``, if any; keep the best candidate in ``best``."""
+    _, g0, h0, ok0 = _slide3(W, q, mu, t0)
+    _, g1, h1, ok1 = _slide3(W, q, mu, t1)
+    if not (ok0 and ok1 and (h0 < 0.0 or h1 < 0.0) and g0 * g1 <= 0.0):
+        return best_err
+    t = t0 if g0 == 0.0 else (t1 if g1 == 0.0 else _refine3(W, q, mu, t0, t1, g0, g1))
+    r, _, h, ok = _slide3(W, q, mu, t)
+    if ok and h <= 0.0:
+        e = _local_error(W, q, mu, r)
+        if e < best_err:
+            best[:] = r
+            return e
+    return best_err
+
+
 def _scan3(W: np.ndarray, q: np.ndarray, mu: float, n_angles: int, best: np.ndarray, best_err: float) -> float:
-    """Bisect every sign change of the sliding function over ``n_angles`` samples; keep the best in ``best``."""
+    """Refine every sign change of the sliding function over ``n_angles`` samples; keep the best in ``best``."""
     step = 2.0 * np.pi / n_angles
-    _, g0, h0, ok0 = _slide3(W, q, mu, 0.0)
     for k in range(n_angles):
-        t0, t1 = k * step, (k + 1) * step
-        _, g1, h1, ok1 = _slide3(W, q, mu, t1)
-        if ok0 and ok1 and (h0 < 0.0 or h1 < 0.0) and (g0 == 0.0 or g0 * g1 < 0.0 or g1 == 0.0):
-            lo, hi, glo = t0, t1, g0
-            for _ in range(200):
-                mid = 0.5 * (lo + hi)
-                if mid <= lo or mid >= hi:
-                    break
-                _, gm, _, okm = _slide3(W, q, mu, mid)
-                if not okm:
-                    break
-                if (gm < 0.0) == (glo < 0.0) and gm != 0.0:
-                    lo, glo = mid, gm
-                else:
-                    hi = mid
-            for t in (lo, hi):
-                r, _, h, ok = _slide3(W, q, mu, t)
-                if ok and h <= 0.0:
-                    e = _local_error(W, q, mu, r)
-                    if e < best_err:
-                        best_err = e
-                        best[:] = r
-        g0, h0, ok0 = g1, h1, ok1
+        best_err = _bracket3(W, q, mu, k * step, (k + 1) * step, best, best_err)
     return best_err
 
 
@@ -233,7 +259,12 @@ def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.
         if err < best_err:
             best_err, best = err, cand
         return best
-    best_err = _scan3(W, q, mu, N_ANGLES, best, best_err)
+    nt0 = np.sqrt(r0[1] * r0[1] + r0[2] * r0[2])
+    if r0[0] > 0.0 and nt0 >= (1.0 - 1e-6) * mu * r0[0]:  # previously sliding: search near its angle first
+        t0 = np.arctan2(r0[2], r0[1])
+        best_err = _bracket3(W, q, mu, t0 - WARM_ANGLE, t0 + WARM_ANGLE, best, best_err)
+    if best_err > LOCAL_TOL:
+        best_err = _scan3(W, q, mu, N_ANGLES, best, best_err)
     if best_err > LOCAL_TOL:
         best_err = _scan3(W, q, mu, N_ANGLES_FINE, best, best_err)
     return best
@@ -262,7 +293,7 @@ def _sweep(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nda
     return dmax
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_sticking", "_slide3", "_scan3", "_local_solve", "_sweep")
+_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_sticking", "_slide3", "_refine3", "_bracket3", "_scan3", "_local_solve", "_sweep")
 _PLAIN = Kernels(_sweep, _local_solve, False)
 _COMPILED: list[Kernels] = []
 
