@@ -66,6 +66,31 @@ def test_lemke_ray_on_an_infeasible_lcp():
     assert res.error_siconos > 0.1
 
 
+def test_lemke_on_degenerate_integer_lcps_agrees_with_an_lp_feasibility_test():
+    # Integer W = A^T A (duplicated columns: tied rows), integer q with runs of equal entries: degenerate
+    # pivots everywhere. For PSD W the LCP is solvable iff no d >= 0 has W d = 0 and q.d < 0 (an LP decides it).
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(0)
+    verdicts = {"solved": 0, "infeasible": 0}
+    for trial in range(130):  # trial 120 ends on a ray with max r = 1.5e13 and scaled error 2.6e-12
+        n = int(rng.integers(2, 30))
+        k = int(rng.integers(1, n + 3))
+        A = rng.integers(-2, 3, (k, n)).astype(float)
+        if trial % 3 == 0:
+            A[:, 1] = A[:, 0]
+        W = A.T @ A
+        q = A.T @ rng.integers(-2, 3, k).astype(float) + rng.integers(0, 2, n) * rng.integers(0, 3, n)
+        if trial % 4 == 0:
+            q[: n // 2] = q[0]
+        lp = linprog(q, A_eq=W, b_eq=np.zeros(n), bounds=[(0, 1)] * n)
+        res = solve_contact(ContactProblem(W=sp.csr_matrix(W), q=q, mu=0.0, m=1), method="lemke", tol=1e-10)
+        expected = "infeasible" if lp.fun < -1e-9 else "solved"
+        assert res.status.value == expected, (trial, res.message)
+        verdicts[expected] += 1
+    assert min(verdicts.values()) >= 5, verdicts
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_random_frictionless_lcps_against_lemke(seed):
     rng = np.random.default_rng(seed)

@@ -96,7 +96,9 @@ class ContactResult:
             u = problem.velocity(rv)
             errs = (problem.error(rv, "siconos", u), problem.error(rv, "fclib", u), relaxation_error(problem, rv, u))
             target = errs[2] if formulation == "anitescu" else errs[0]
-            if status is not Status.STOPPED:
+            # a proof of infeasibility (Lemke's ray) stands whatever the error: along an unbounded ray the
+            # Siconos scaling max(||q||, ||r||, ||u||) grows with r and drives the scaled error to zero
+            if status not in (Status.STOPPED, Status.INFEASIBLE):
                 if target <= tol:
                     status = Status.SOLVED
                 elif status is Status.SOLVED:

@@ -20,6 +20,11 @@ formulation solved (:attr:`ContactResult.formulation_solved`: ``"lcp"``,
 ``"coulomb"``, or ``"anitescu"`` for the pure relaxation) is <= ``tol``;
 a backend that claims success above it gives ``inaccurate``; otherwise the
 method's ``max_iter``, ``infeasible`` (Lemke's ray) or ``numerical_error``.
+``infeasible`` is kept even when the scaled error is small: the impulses of
+an infeasible problem grow without bound along the ray, and the Siconos
+scaling ``max(||q||, ||r||, ||u||)`` grows with them (a 27-unknown
+integer LCP: Lemke's last basis had ``max r = 1.5e13`` and scaled error
+2.6e-12).
 """
 
 from __future__ import annotations
