@@ -11,8 +11,15 @@ fixed point ``s_a = mu_a ||u_t,a||`` of the previous solution makes ``W r + q
 + s = u~`` (De Saxce's modified velocity) at convergence: the true Coulomb
 law (formulation ``"coulomb"``). Convergence is not guaranteed; the loop
 stops when contactopt's Siconos-scaled Coulomb error is <= ``tol`` (status
-``solved``), when a convex solve fails, or after ``max_iter`` solves
-(status ``max_iter``). Without friction the two coincide (``"lcp"``).
+``solved``), when a convex solve fails, when the error stalls (status
+``inaccurate``: :data:`STALL`), or after ``max_iter`` solves (status
+``max_iter``); the last two return the iterate of least error. An interior
+point's natural-map error behaves like the square root of its gap tolerance
+on contacts that are both closed and unloaded (no strict complementarity):
+on ``library.random_network(n=400, dim=2, seed=1, mu=0.3, load="gravity")``
+with a gravity step the Clarabel fixed point levelled off at 1.1e-5 with
+``eps = 1e-10`` and at 1.1e-6 with ``1e-12``, where OSQP (polished: the
+active set solved exactly) reached 8.6e-9 in 63 solves. Without friction the two coincide (``"lcp"``).
 """
 
 from __future__ import annotations
@@ -26,10 +33,14 @@ from ..static.result import RawSolution, Status
 from .problem import ContactProblem
 from .result import relaxation_error
 
-__all__ = ["MAX_SOLVES", "fixed_point"]
+__all__ = ["MAX_SOLVES", "STALL", "STALL_FACTOR", "fixed_point"]
 
 MAX_SOLVES = 100
 """Default cap on the convex solves of the fixed point."""
+STALL = 8
+STALL_FACTOR = 0.9
+"""The fixed point stops as stalled (status ``inaccurate``) when the best error of the last
+:data:`STALL` solves is above ``STALL_FACTOR`` times the best before them."""
 
 ConvexSolve = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], Status, str, int]]
 """``shifted q -> (r, status, backend message, inner iterations)``."""
@@ -45,8 +56,9 @@ def fixed_point(problem: ContactProblem, convex: ConvexSolve, tol: float, max_it
     q = problem.q.copy()
     history: list[float] = []
     inner = 0
-    r = np.zeros(problem.n)
+    r = best = np.zeros(problem.n)
     status, msg = Status.MAX_ITER, ""
+    stalled = False
     for k in range(cap):
         r, status, msg, it = convex(q)
         inner += it
@@ -54,11 +66,16 @@ def fixed_point(problem: ContactProblem, convex: ConvexSolve, tol: float, max_it
             break
         u = problem.velocity(r)
         err = relaxation_error(problem, r, u) if formulation == "anitescu" else problem.error(r, "siconos", u)
+        if not history or err < min(history):
+            best = r
         history.append(err)
         if err <= tol or cap == 1:
             break
+        if len(history) > STALL and min(history[-STALL:]) > STALL_FACTOR * min(history[:-STALL]):
+            status, stalled, r = Status.INACCURATE, True, best
+            break
         if k == cap - 1:
-            status = Status.MAX_ITER
+            status, r = Status.MAX_ITER, best
             break
         U = u.reshape(problem.n_contacts, m)
         q = problem.q.copy()
@@ -66,8 +83,11 @@ def fixed_point(problem: ContactProblem, convex: ConvexSolve, tol: float, max_it
     solves = max(len(history), 1)
     info = {"formulation": formulation, "inner_iterations": inner, "backend_message": msg,
             "fixed_point_errors": history}
-    if status is Status.MAX_ITER and history:
-        msg = f"{name}: fixed point on s = mu ||u_t|| not converged after {solves} solves (error {history[-1]:.2e})"
+    if stalled:
+        msg = (f"{name}: fixed point stalled at error {min(history):.2e} after {solves} solves, the accuracy "
+               f"floor of the convex solves (last {msg}); best iterate returned")
+    elif status is Status.MAX_ITER and history:
+        msg = f"{name}: fixed point on s = mu ||u_t|| not converged after {solves} solves (best error {min(history):.2e}, returned)"
     elif history:
         msg = f"{name}: {solves} convex solve(s), last {msg}, error {history[-1]:.2e}"
     else:
