@@ -233,3 +233,15 @@ def test_bad_input():
         solve_contact(p1, warm_start=[0.0, 1.0])
     with pytest.raises(OptionError, match="tol must be a positive number"):
         solve_contact(p1, tol=0.0)
+
+
+def test_statuses_follow_contactopts_error_not_the_backend():
+    p1 = random_problem(n_bodies=20, n_contacts=40, m=1, mu=0.0, seed=5)
+    loose = solve_contact(p1, method="clarabel", tol=1e-10, options={"eps": 1e-4})
+    assert loose.info["backend_message"] == "Clarabel Solved"  # Clarabel says solved ...
+    assert loose.status is Status.INACCURATE and loose.error_siconos > 1e-10  # ... to its own loose tolerance
+    p3 = random_problem(n_bodies=20, n_contacts=40, m=3, mu=0.3, seed=5)
+    capped = solve_contact(p3, method="clarabel", tol=1e-8, max_iter=2)
+    assert capped.status is Status.MAX_ITER and capped.iterations == 2 and capped.error_siconos > 1e-8
+    errs = capped.info["fixed_point_errors"]
+    assert capped.error_siconos == pytest.approx(min(errs))  # the best iterate is returned
