@@ -153,18 +153,19 @@ def test_a_sliding_contact_separates_in_the_relaxation_and_not_under_coulomb(m):
     assert np.allclose(ns.r, coulomb, atol=1e-14) and ns.error_siconos <= 1e-14
 
 
-@pytest.mark.parametrize("backend", ["numba", "python"])
-def test_3d_local_solver_on_random_single_contacts(backend):
+@pytest.mark.parametrize(("m", "backend"), [(3, "numba"), (3, "python"), (2, "numba")])
+def test_local_solver_on_random_single_contacts(m, backend):
+    # the 3D angle search (and the 2D closed form): exact Coulomb solutions of one contact
     rng = np.random.default_rng(7)
     regimes = {"separation": 0, "sticking": 0, "sliding": 0}
     worst = 0.0
     for _ in range(600 if backend == "numba" else 150):
-        A = rng.standard_normal((3, 3))
-        W = A @ A.T + 0.05 * np.eye(3)
-        q = rng.standard_normal(3) * rng.uniform(0.01, 10.0)
+        A = rng.standard_normal((m, m))
+        W = A @ A.T + 0.05 * np.eye(m)
+        q = rng.standard_normal(m) * rng.uniform(0.01, 10.0)
         mu = rng.uniform(0.0, 2.0)
         r = local_solve(W, q, mu, backend=backend)
-        p = ContactProblem(W=sp.csr_matrix(W), q=q, mu=mu, m=3)
+        p = ContactProblem(W=sp.csr_matrix(W), q=q, mu=mu, m=m)
         worst = max(worst, p.error(r))
         u = W @ r + q
         if r[0] == 0.0:
