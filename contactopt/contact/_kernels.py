@@ -225,8 +225,8 @@ def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.
         if x[0] >= 0.0 and np.sqrt(nt) <= mu * x[0]:
             return x
     if m == 2:
-        best = np.zeros(2)
-        best_err = np.inf
+        best = r0.copy()
+        best_err = _local_error(W, q, mu, best)
         for e in (1.0, -1.0):
             den = W[0, 0] + mu * e * W[0, 1]
             if den > 0.0:
