@@ -19,7 +19,7 @@ from .assembly import (
     relative_velocity,
 )
 from .bodies import Cylinder, Wall
-from .contact import ContactResult, solve_contact
+from .contact import ContactProblem, ContactResult, cd_step, solve_contact
 from .detect import detect_contacts, detect_pairs
 from .distribution import (
     FitResult,
@@ -81,7 +81,7 @@ __all__ = [
     "structure", "Structure", "numerical_rank", "rank_report", "RankReport", "rattlers", "coordination", "force_carrying",
     "geometric_contacts", "self_stress_basis",
     # static forces
-    "solve_contact", "ContactResult",
+    "solve_contact", "ContactResult", "ContactProblem", "cd_step",
     "solve_static", "StaticProblem", "StaticResult", "Status", "Mechanism", "force_bounds", "ForceBounds",
     "sample_forces", "Ensemble", "self_stress", "SelfStress",
     # files

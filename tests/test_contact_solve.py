@@ -246,3 +246,25 @@ def test_statuses_follow_contactopts_error_not_the_backend():
     assert capped.status is Status.MAX_ITER and capped.iterations == 2 and capped.error_siconos > 1e-8
     errs = capped.info["fixed_point_errors"]
     assert capped.error_siconos == pytest.approx(min(errs))  # the best iterate is returned
+
+
+# ---------------------------------------------------------------- real FCLIB problems
+FCLIB_DATA = __import__("pathlib").Path(__file__).parent / "data" / "fclib"
+SOLVABLE = {"LMGC_100_PR_PerioBox-i00361-60-03000.hdf5", "LMGC_GlobalFrictionContactProblem00046.hdf5"}
+
+
+@pytest.mark.parametrize("path", sorted(p for p in FCLIB_DATA.glob("*.hdf5") if "Chute" not in p.name),
+                         ids=lambda p: p.name)
+@pytest.mark.parametrize("method", ["nsgs", "clarabel"])
+def test_fclib_files_are_solved_or_say_why_not(path, method):
+    from contactopt.io.fclib import read_fclib
+
+    problem = read_fclib(path)
+    res = solve_contact(problem, method=method, tol=1e-8)
+    err = problem.error(res.r)
+    assert res.error_siconos == pytest.approx(err, rel=1e-12, abs=1e-300)  # contactopt's own error, recomputed
+    assert (res.status.value == "solved") == (err <= 1e-8), (res.status, err, res.message)
+    if res.status.value != "solved":
+        assert res.message
+    if path.name in SOLVABLE:
+        assert res.status.value == "solved"
