@@ -143,3 +143,30 @@ def test_separated_balls_collide_in_turn():
         step = cd_step(net, dt, e_n=1.0, method="lemke", tol=1e-12, previous=step)
         net = step.network
     np.testing.assert_allclose(net.velocities[:, 0], [0.0, 0.0, v0], atol=1e-12)
+
+
+def test_cd_run_relaxed_to_rest_is_a_static_solution_inside_the_force_bounds():
+    import contactopt as co
+
+    rng = np.random.default_rng(3)
+    n = 12
+    R = rng.uniform(0.04, 0.06, n)
+    x = np.column_stack([0.1 + 0.13 * (np.arange(n) % 4) + rng.uniform(-0.01, 0.01, n),
+                         0.08 + 0.13 * (np.arange(n) // 4)])
+    walls = [Wall([0, 0], [0, 1], name="floor"), Wall([0, 0], [1, 0], name="left"),
+             Wall([0.55, 0], [-1, 0], name="right")]
+    mass = 2600 * np.pi * R**2
+    net = ContactNetwork(x, R, None, masses=mass, boundaries=walls, loads=np.column_stack([np.zeros(n), -G * mass]))
+    step = None
+    for k in range(4000):
+        step = cd_step(net, 1e-3, mu=0.3, method="nsgs", tol=1e-10, previous=step)
+        net = step.network
+        if k > 50 and np.abs(net.velocities).max() < 1e-10 and np.abs(net.spins).max() < 1e-8:
+            break
+    else:
+        pytest.fail("the packing did not come to rest in 4000 steps")
+    N = net.forces[:, 0]
+    assert np.abs(co.body_residuals(net, net.forces)).max() <= 1e-6 * N.mean()  # H (r/dt) + F = 0 at rest
+    lo, hi = co.force_bounds(net, friction=True)
+    assert np.all(N >= lo - 1e-6 * N.mean()) and np.all(N <= hi + 1e-6 * N.mean())
+    assert np.any(hi - lo > 1e-3 * N.mean())  # hyperstatic: the bounds are not all tight, so the check bites
