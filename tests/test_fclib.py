@@ -414,3 +414,21 @@ def test_files_that_are_not_fclib(tmp_path):
         fh.create_group("fclib_global/G")
     with pytest.raises(FormatError, match="/fclib_global/G: mixed problems with equality constraints"):
         read_fclib(mixed)
+
+
+def test_convert_changes_the_storage_and_refuses_other_targets(tmp_path, capsys):
+    import json
+
+    from contactopt.cli import main
+
+    src = DATA / "LMGC_100_PR_PerioBox-i00361-60-03000.hdf5"
+    out = tmp_path / "triplet.hdf5"
+    assert main(["convert", str(src), str(out), "--storage", "triplet", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    a, b = read_fclib(src), read_fclib(out)
+    assert rep["storage"] == "triplet" and rep["problem"]["n_contacts"] == a.n_contacts
+    assert (a.W != b.W).nnz == 0 and np.array_equal(a.q, b.q) and np.array_equal(a.mu, b.mu)
+    with h5py.File(out, "r") as fh:
+        assert int(np.asarray(fh["fclib_local/W/nz"]).ravel()[0]) >= 0  # triplet storage: nz >= 0
+    assert main(["convert", str(src), str(tmp_path / "x.npz")]) == 2
+    assert "converts to FCLIB" in capsys.readouterr().err

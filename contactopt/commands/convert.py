@@ -13,6 +13,10 @@ static imbalance of those forces (largest per-body residual over <N>);
 ``output`` (list of str), ``format_in``, ``format_out``, ``force_unit``, ``network``
 (``n_particles``, ``n_boundaries``, ``n_contacts``, ``dim``, ``periodic``) and
 ``static_imbalance`` (:meth:`contactopt.io.Imbalance.as_dict`, or null).
+An FCLIB file (``*.hdf5``) holds one contact problem, not a network: it
+converts to FCLIB only, e.g. to change the sparse storage (``--storage csc |
+csr | triplet``); ``--json`` then prints ``input``, ``output``, ``storage`` and
+``problem`` (``n_contacts``, ``m``, ``global``).
 Exit status 0 on success, 2 on a bad file or option (the message on stderr).
 """
 
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 from ._format import num
 from ._input import add_input_arguments, read_input
@@ -34,6 +39,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_input_arguments(p, "input file(s) or folder, then the output path")
     p.add_argument("--to", dest="format_out", default=None, metavar="FORMAT",
                    help=f"output format, one of {writable} (default: from OUT's suffix)")
+    p.add_argument("--storage", default="csc", choices=("csc", "csr", "triplet"),
+                   help="sparse storage of an FCLIB output (default csc)")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
 
 
@@ -44,6 +51,9 @@ def run(args: argparse.Namespace) -> int:
     if len(args.files) < 2:
         raise OptionError("give at least one input and the output path (contactopt convert IN OUT)")
     *inputs, output = args.files
+    if len(inputs) == 1 and (args.format_in == "fclib" or (
+            args.format_in is None and Path(inputs[0]).is_file() and cio.sniff(inputs[0]) == "fclib")):
+        return _convert_fclib(inputs[0], output, args)
     net = read_input(inputs, args.format_in, args.option)
     written = cio.write(net, output, format=args.format_out)
     files = [str(p) for p in (written if isinstance(written, list) else [written])]
@@ -64,4 +74,27 @@ def run(args: argparse.Namespace) -> int:
     if imb is not None:
         print(f"file forces: static imbalance max {imb['max']:.3g} <N>, median {imb['median']:.3g} <N> "
               f"(<N> = {num(imb['mean_normal_force'], '.6g')} {net.force_unit})")
+    return 0
+
+
+def _convert_fclib(source: str, output: str, args: argparse.Namespace) -> int:
+    """FCLIB to FCLIB (the only target a contact problem has), in the chosen sparse storage."""
+    from .. import io as cio
+    from ..errors import FormatError, OptionError
+
+    if (args.format_out or cio.write_format(output)) != "fclib":
+        raise OptionError(f"{source}: an FCLIB file holds a contact problem, not a network; it converts to FCLIB "
+                          "(*.hdf5) only")
+    try:
+        problem = cio.fclib.read_fclib(source)
+    except FormatError as exc:
+        raise FormatError(f"{source}: {exc}") from exc
+    written = cio.write(problem, output, format="fclib", storage=args.storage)
+    form = problem.H is not None
+    if args.json:
+        print(json.dumps({"input": [source], "output": [str(written)], "storage": args.storage,
+                          "problem": {"n_contacts": problem.n_contacts, "m": problem.m, "global": form}}))
+    else:
+        print(f"read {problem!r}")
+        print(f"wrote {written} ({args.storage} storage)")
     return 0
