@@ -170,3 +170,21 @@ def test_cd_run_relaxed_to_rest_is_a_static_solution_inside_the_force_bounds():
     lo, hi = co.force_bounds(net, friction=True)
     assert np.all(N >= lo - 1e-6 * N.mean()) and np.all(N <= hi + 1e-6 * N.mean())
     assert np.any(hi - lo > 1e-3 * N.mean())  # hyperstatic: the bounds are not all tight, so the check bites
+
+
+@pytest.mark.parametrize("theta", [0.5, 1.0])
+def test_driven_floor_moves_and_carries_a_disk(theta):
+    # a floor driven up at V under a resting disk (no gravity): from the first step on the disk moves with it
+    # (e_n = 0) and the floor's point advances by V t; in that first step the disk moves by
+    # dt ((1 - theta) 0 + theta V), so it ends (1 - theta) V dt inside the floor: the theta-method's overlap
+    V, dt, steps = 0.5, 1e-3, 50
+    floor = Wall([0.0, 0.0], [0.0, 1.0], dofs="driven", velocity=[0.0, V], name="floor")
+    net = ContactNetwork([[0.0, 0.5]], [0.5], None, masses=[1.0], boundaries=[floor])
+    step = None
+    for _ in range(steps):
+        step = cd_step(net, dt, theta=theta, method="nsgs", tol=1e-12, previous=step)
+        net = step.network
+    assert float(net.velocities[0, 1]) == pytest.approx(V, rel=1e-9)
+    assert float(net.boundaries[0].point[1]) == pytest.approx(V * steps * dt, rel=1e-9)
+    gap = float(net.positions[0, 1] - net.boundaries[0].point[1]) - 0.5
+    assert gap == pytest.approx(-(1.0 - theta) * V * dt, abs=1e-12)
