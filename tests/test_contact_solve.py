@@ -268,3 +268,16 @@ def test_fclib_files_are_solved_or_say_why_not(path, method):
         assert res.message
     if path.name in SOLVABLE:
         assert res.status.value == "solved"
+
+
+def test_clarabel_retries_a_solve_that_makes_no_progress():
+    # Box_Stacks: Clarabel's first convex solve at eps 1e-12 ends InsufficientProgress; the retry without
+    # equilibration is solved, and the fixed point stalls near 1e-6 (Clarabel's floor): inaccurate, not a
+    # numerical error with the unsolved iterate (error 0.41 before the retry)
+    from contactopt.io.fclib import read_fclib
+
+    problem = read_fclib(FCLIB_DATA / "Box_Stacks-i0122-82-5.hdf5")
+    res = solve_contact(problem, method="clarabel", tol=1e-8)
+    assert res.status.value in ("inaccurate", "solved"), res.message
+    assert problem.error(res.r) < 1e-5
+    assert "InsufficientProgress" in res.message

@@ -16,7 +16,11 @@ tolerances on contacts that are both closed and unloaded (``r = 0``, ``u_n =
 point stalled at 3.1e-8 with ``eps = 1e-10`` and reached 7.1e-9 with
 ``1e-12`` (Clarabel then often ends ``AlmostSolved``, which the fixed point
 accepts and contactopt judges by its own error, never by Clarabel's status
-alone).
+alone). A convex solve that ends ``InsufficientProgress`` or ``NumericalError``
+is solved once more with equilibration off, then at ``RETRY_EPS`` (on the
+Siconos Box_Stacks FCLIB problem the first solve at ``eps = 1e-12`` made no
+progress; at 1e-10 it is solved, error 8.1e-7, and the fixed point then
+stalls there: ``inaccurate``, not ``numerical_error``).
 """
 
 from __future__ import annotations
@@ -40,6 +44,8 @@ OPTIONS = {
     "verbose": "print Clarabel's iteration log",
 }
 
+RETRY_EPS = 1e-10
+"""Tolerance of the last retry of a convex solve that ended InsufficientProgress or NumericalError."""
 _STATUS = {"Solved": Status.SOLVED, "AlmostSolved": Status.INACCURATE, "MaxIterations": Status.MAX_ITER,
            "MaxTime": Status.MAX_ITER}
 
@@ -88,10 +94,28 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
     eps = float(options.get("eps", min(1e-12, tol * 1e-4)))
     st.tol_feas = st.tol_gap_abs = st.tol_gap_rel = eps
 
+    def once(qs: NDArray[np.float64], settings: Any) -> tuple[NDArray[np.float64], str, int]:
+        sol = clarabel.DefaultSolver(P, qs, A, b, cones, settings).solve()
+        return np.asarray(sol.x, dtype=float), str(sol.status).split(".")[-1], int(sol.iterations)
+
     def convex(qs: NDArray[np.float64]) -> tuple[NDArray[np.float64], Status, str, int]:
-        sol = clarabel.DefaultSolver(P, qs, A, b, cones, st).solve()
-        name = str(sol.status).split(".")[-1]
-        x = np.asarray(sol.x, dtype=float)
-        return x, _STATUS.get(name, Status.NUMERICAL_ERROR), f"Clarabel {name}", int(sol.iterations)
+        x, name, its = once(qs, st)
+        if name in _STATUS:
+            return x, _STATUS[name], f"Clarabel {name}", its
+        # InsufficientProgress / NumericalError: once more without equilibration, then at RETRY_EPS
+        for label, change in (("equilibration off", {"equilibrate_enable": False}),
+                              (f"eps {max(eps, RETRY_EPS):g}", {"tol_feas": max(eps, RETRY_EPS),
+                                                                "tol_gap_abs": max(eps, RETRY_EPS),
+                                                                "tol_gap_rel": max(eps, RETRY_EPS)})):
+            retry = clarabel.DefaultSettings()
+            for key in ("verbose", "max_threads", "tol_feas", "tol_gap_abs", "tol_gap_rel"):
+                setattr(retry, key, getattr(st, key))
+            for key, val in change.items():
+                setattr(retry, key, val)
+            x2, name2, its2 = once(qs, retry)
+            its += its2
+            if name2 in _STATUS:
+                return x2, _STATUS[name2], f"Clarabel {name} at eps {eps:g}, {name2} with {label}", its
+        return x, Status.NUMERICAL_ERROR, f"Clarabel {name} (also with equilibration off and at a looser eps)", its
 
     return fixed_point(problem, convex, tol, max_iter, bool(options.get("fixed_point", True)), "clarabel")
