@@ -4,7 +4,8 @@ As in :mod:`contactopt.static._kernels`, every kernel is written once as plain
 Python over numpy arrays and compiled with ``numba.njit`` (disk-cached);
 :func:`kernels` returns the compiled or the plain set, and the tests run both
 and compare. The cone projection is the static side's single implementation
-(:func:`contactopt.static._kernels._project`), compiled into this namespace.
+(:func:`contactopt.static._kernels._project`), and so is the small dense solve
+(`_solve_small`), both compiled into this namespace.
 
 One-contact Coulomb problem
 ---------------------------
@@ -45,19 +46,16 @@ the local answer ``x`` by ``P_K((1 - omega) r_a + omega x)``.
 
 from __future__ import annotations
 
-import types
 from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import OptionError
-from ..static._kernels import HAVE_NUMBA, _project
+from ..static._kernels import _project, _solve_small, compile_namespace, use_compiled
 
 __all__ = ["Kernels", "kernels", "local_solve", "LOCAL_TOL", "N_ANGLES", "N_ANGLES_FINE", "WARM_ANGLE"]
 
-if HAVE_NUMBA:
-    import numba
 
 LOCAL_TOL = 1e-14
 """Local error at which a 3D candidate is accepted without further search."""
@@ -101,42 +99,6 @@ def _local_error(W: np.ndarray, q: np.ndarray, mu: float, r: np.ndarray) -> floa
     den = max(np.sqrt(np.sum(q * q)), np.sqrt(np.sum(r * r)), np.sqrt(np.sum(u * u)))
     nf = np.sqrt(np.sum(f * f))
     return nf / den if den > 0.0 else nf
-
-
-def _sticking(W: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, bool]:
-    """``-W^{-1} q`` by Gaussian elimination with partial pivoting; False when W is singular."""
-    m = q.shape[0]
-    A = W.copy()
-    b = -q.copy()
-    scale = 0.0
-    for i in range(m):
-        for j in range(m):
-            scale = max(scale, abs(A[i, j]))
-    if scale == 0.0:
-        return b, False
-    for c in range(m):
-        p = c
-        for i in range(c + 1, m):
-            if abs(A[i, c]) > abs(A[p, c]):
-                p = i
-        if abs(A[p, c]) <= 1e-13 * scale:
-            return b, False
-        if p != c:
-            for j in range(m):
-                A[c, j], A[p, j] = A[p, j], A[c, j]
-            b[c], b[p] = b[p], b[c]
-        for i in range(c + 1, m):
-            f = A[i, c] / A[c, c]
-            for j in range(c, m):
-                A[i, j] -= f * A[c, j]
-            b[i] -= f * b[c]
-    x = np.zeros(m)
-    for i in range(m - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, m):
-            s -= A[i, j] * x[j]
-        x[i] = s / A[i, i]
-    return x, True
 
 
 def _slide3(W: np.ndarray, q: np.ndarray, mu: float, t: float) -> tuple[np.ndarray, float, float, bool]:
@@ -217,7 +179,7 @@ def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.
         return out
     if q[0] >= 0.0:
         return np.zeros(m)
-    x, ok = _sticking(W, q)
+    x, ok = _solve_small(W, -q)  # sticking: u = 0
     if ok:
         nt = 0.0
         for k in range(1, m):
@@ -293,36 +255,21 @@ def _sweep(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nda
     return dmax
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_sticking", "_slide3", "_refine3", "_bracket3", "_scan3", "_local_solve", "_sweep")
+_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_slide3", "_refine3", "_bracket3", "_scan3", "_local_solve", "_sweep")
 _PLAIN = Kernels(_sweep, _local_solve, False)
 _COMPILED: list[Kernels] = []
 
 
 def _compile() -> Kernels:
-    """Compile every kernel with numba, siblings rebound to their compiled versions (static/_kernels.py)."""
-    ns = dict(globals())
-    for name in _KERNEL_NAMES:
-        f = ns[name]
-        copy = types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__, f.__closure__)
-        copy.__qualname__ = f.__qualname__
-        ns[name] = numba.njit(nogil=True, cache=True)(copy)
+    ns = compile_namespace(globals(), _KERNEL_NAMES)
     return Kernels(ns["_sweep"], ns["_local_solve"], True)
 
 
 def kernels(backend: str = "auto") -> Kernels:
-    """The NSGS kernels: ``"numba"`` (compiled), ``"python"`` (plain) or ``"auto"`` (compiled when available).
-
-    Raises
-    ------
-    OptionError
-        ``backend`` is not one of the three, or ``"numba"`` without numba.
-    """
-    if backend == "python" or (backend == "auto" and not HAVE_NUMBA):
+    """The NSGS kernels: ``"numba"`` (compiled), ``"python"`` (plain) or ``"auto"`` (compiled when available;
+    :func:`contactopt.static._kernels.use_compiled`)."""
+    if not use_compiled(backend):
         return _PLAIN
-    if backend not in ("auto", "numba"):
-        raise OptionError(f"kernel backend must be 'auto', 'numba' or 'python', got {backend!r}")
-    if not HAVE_NUMBA:
-        raise OptionError("kernel backend 'numba' requested but numba is not installed; use backend='python'")
     if not _COMPILED:
         k = _compile()
         _warm_up(k)

@@ -36,13 +36,13 @@ from __future__ import annotations
 
 import types
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..errors import OptionError
 
-__all__ = ["Kernels", "kernels", "HAVE_NUMBA", "local_cone_qp", "greedy_coloring", "project_cones"]
+__all__ = ["Kernels", "kernels", "HAVE_NUMBA", "compile_namespace", "use_compiled", "local_cone_qp", "greedy_coloring", "project_cones"]
 
 try:  # numba is a dependency, but the kernels also run without it (pure Python)
     import numba
@@ -515,21 +515,44 @@ _KERNEL_NAMES = ("_horner", "_bracketed_root", "_real_roots", "_delta", "_projec
 _PLAIN = Kernels(_sweep_normal, _sweep_block, _greedy_coloring, _local_cone_qp, _project_cones, False)
 
 
-def _compile() -> Kernels:
-    """Compile every kernel with numba.
+def compile_namespace(namespace: dict[str, Any], names: tuple[str, ...]) -> dict[str, Any]:
+    """numba-compiled copies of the plain kernels ``namespace[name]``, calling each other compiled.
 
     Each plain function is copied with its globals rebound to a namespace in
     which its siblings are the compiled versions, so the compiled kernels call
     each other natively while the plain ones stay plain Python. Compiled
-    code is cached on disk (numba's ``cache=True``).
+    code is cached on disk (numba's ``cache=True``). Used by every kernel
+    module of the package (this one, :mod:`contactopt.contact._kernels`).
     """
     assert numba is not None
-    ns = dict(globals())
-    for name in _KERNEL_NAMES:
+    ns = dict(namespace)
+    for name in names:
         f = ns[name]
         copy = types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__, f.__closure__)
         copy.__qualname__ = f.__qualname__
         ns[name] = numba.njit(nogil=True, cache=True)(copy)
+    return ns
+
+
+def use_compiled(backend: str) -> bool:
+    """Whether ``backend`` (``"numba"``, ``"python"`` or ``"auto"``: compiled when numba is installed)
+    selects the compiled kernels.
+
+    Raises
+    ------
+    OptionError
+        ``backend`` is not one of the three, or ``"numba"`` without numba.
+    """
+    if backend not in ("auto", "numba", "python"):
+        raise OptionError(f"kernel backend must be 'auto', 'numba' or 'python', got {backend!r}")
+    if backend == "numba" and not HAVE_NUMBA:
+        raise OptionError("kernel backend 'numba' requested but numba is not installed; "
+                          "install it (pip install numba) or use backend='python'")
+    return backend == "numba" or (backend == "auto" and HAVE_NUMBA)
+
+
+def _compile() -> Kernels:
+    ns = compile_namespace(globals(), _KERNEL_NAMES)
     return Kernels(ns["_sweep_normal"], ns["_sweep_block"], ns["_greedy_coloring"], ns["_local_cone_qp"],
                    ns["_project_cones"], True)
 
@@ -539,20 +562,9 @@ _COMPILED: list[Kernels] = []
 
 def kernels(backend: str = "auto") -> Kernels:
     """The sweep kernels: ``"numba"`` (compiled), ``"python"`` (plain), or
-    ``"auto"`` (compiled when numba is installed).
-
-    Raises
-    ------
-    OptionError
-        ``backend`` is not one of the three, or ``"numba"`` without numba.
-    """
-    if backend == "python" or (backend == "auto" and not HAVE_NUMBA):
+    ``"auto"`` (compiled when numba is installed) (:func:`use_compiled`)."""
+    if not use_compiled(backend):
         return _PLAIN
-    if backend not in ("auto", "numba"):
-        raise OptionError(f"kernel backend must be 'auto', 'numba' or 'python', got {backend!r}")
-    if not HAVE_NUMBA:
-        raise OptionError("kernel backend 'numba' requested but numba is not installed; "
-                         "install it (pip install numba) or use backend='python'")
     if not _COMPILED:
         _COMPILED.append(_compile())
     return _COMPILED[0]
