@@ -53,6 +53,7 @@ __all__ = [
     "load_vector",
     "mass_vector",
     "delassus",
+    "velocity_vector",
     "relative_velocity",
     "body_residuals",
 ]
@@ -278,6 +279,20 @@ def mass_vector(network: ContactNetwork, friction: bool = False) -> NDArray[np.f
     for (b, _ax), r in _boundary_rows(network, dofs).items():
         M[r] = network.boundaries[b - network.n_particles].mass
     return M
+
+
+def velocity_vector(network: ContactNetwork, friction: bool = False) -> NDArray[np.float64]:
+    """Generalised velocity ``v`` on the DOFs of :func:`dof_map` (so that ``H^T v`` is the contacts' relative
+    velocity): particle velocities, spins with friction, and the current velocity of each loaded boundary
+    DOF. Driven boundary DOFs are not unknowns; their imposed velocity enters ``u`` apart (``w``)."""
+    dofs = dof_map(network, friction)
+    v = np.zeros(dofs.n_dof)
+    v[dofs.particle_translation.ravel()] = network.velocities.ravel()
+    if friction and dofs.particle_rotation is not None:
+        v[dofs.particle_rotation.ravel()] = network.spins.ravel()
+    for (b, ax), r in _boundary_rows(network, dofs).items():
+        v[r] = network.boundaries[b - network.n_particles].velocity[ax]
+    return v
 
 
 def delassus(network: ContactNetwork, friction: bool = False, H: sp.spmatrix | None = None) -> sp.csr_matrix:

@@ -623,3 +623,19 @@ def test_edge_cases_without_contacts_or_periodic_directions():
     assert relative_velocity(free, np.zeros((2, 2))).shape == (0, 2)
     empty_cell = ContactNetwork(x, [0.5, 0.5], cell=PeriodicCell([0, 0], [3, 3], [True, True]))
     np.testing.assert_array_equal(stress_tensor(empty_cell, np.zeros((0, 2)), volume="cell"), np.zeros((2, 2)))
+
+
+def test_velocity_vector_reproduces_the_relative_velocities():
+    # H^T v with v = velocity_vector equals the direct relative velocities, a loaded wall's velocity included
+    from contactopt.assembly import relative_velocity, velocity_vector
+
+    rng = np.random.default_rng(4)
+    lid = Wall([0.0, 2.0], [0.0, -1.0], dofs=("fixed", "loaded"), load=[0.0, -1.0], velocity=[0.0, -0.3],
+               mass=2.0, name="lid")
+    net = ContactNetwork([[0.0, 1.0]], [1.0], [[1, 0], [2, 0]], boundaries=[Wall([0.0, 0.0], [0.0, 1.0]), lid],
+                         velocities=rng.normal(size=(1, 2)), spins=rng.normal(size=(1, 1)))
+    for friction in (False, True):
+        u = equilibrium_matrix(net, friction).T @ velocity_vector(net, friction)
+        ref = relative_velocity(net, net.velocities, net.spins if friction else None,
+                                boundary_velocities=[[0.0, 0.0], [0.0, -0.3]])
+        np.testing.assert_allclose(u.reshape(net.n_contacts, -1), ref[:, : (2 if friction else 1)], atol=1e-14)

@@ -43,7 +43,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import ArrayLike, NDArray
 
-from ..assembly import dof_map, equilibrium_matrix, load_vector, mass_vector, relative_velocity
+from ..assembly import equilibrium_matrix, load_vector, mass_vector, relative_velocity, velocity_vector
 from ..errors import NetworkError, OptionError
 from ..network import ContactNetwork
 from ..static._kernels import project_cones
@@ -179,21 +179,11 @@ class ContactProblem:
                 raise OptionError(f"ContactProblem.from_network: {name} must be in [0, 1], got {e}")
         fr = network.resolve_friction(friction, "ContactProblem.from_network")
         m = network.dim if fr else 1
-        dofs = dof_map(network, fr)
         H = equilibrium_matrix(network, fr)
         M = mass_vector(network, fr)
-        v = np.zeros(dofs.n_dof)
-        v[dofs.particle_translation.ravel()] = network.velocities.ravel()
-        if dofs.particle_rotation is not None:
-            v[dofs.particle_rotation.ravel()] = network.spins.ravel()
-        driven = np.zeros((network.n_boundaries, network.dim))
-        for k, b in enumerate(network.boundaries):
-            for ax, kind in enumerate(b.dofs):
-                if kind == "driven":
-                    driven[k, ax] = b.velocity[ax]
-                elif kind == "loaded":
-                    v[(dofs.body == network.n_particles + k) & (dofs.component == ax) & (dofs.kind == 0)] = \
-                        b.velocity[ax]
+        v = velocity_vector(network, fr)
+        driven = np.array([[b.velocity[ax] if kind == "driven" else 0.0 for ax, kind in enumerate(b.dofs)]
+                           for b in network.boundaries]).reshape(network.n_boundaries, network.dim)
         w = relative_velocity(network, np.zeros((network.n_particles, network.dim)),
                               boundary_velocities=driven)[:, :m].ravel()
         u_minus = (H.T @ v + w).reshape(-1, m)

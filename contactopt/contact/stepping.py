@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..assembly import dof_map, load_vector, mass_vector
+from ..assembly import dof_map, velocity_vector
 from ..bodies import Cylinder, Wall
 from ..detect import detect_pairs
 from ..errors import OptionError
@@ -153,27 +153,17 @@ def cd_step(
         np.mean(network.radii))
     net = cand.subset_contacts(active) if cand.n_contacts else cand
     dofs = dof_map(net, friction)
-    M = mass_vector(net, friction)
-    v = np.zeros(dofs.n_dof)
-    v[dofs.particle_translation.ravel()] = net.velocities.ravel()
-    if dofs.particle_rotation is not None:
-        v[dofs.particle_rotation.ravel()] = net.spins.ravel()
-    for k, b in enumerate(net.boundaries):
-        sel = dofs.body == n_p + k
-        v[sel] = b.velocity[dofs.component[sel]]
-    F = load_vector(net, friction)
     m = net.dim if friction else 1
+    problem = ContactProblem.from_network(net, dt, friction=friction, e_n=e_n, e_t=e_t)
     result: ContactResult | None = None
-    r = np.zeros(net.n_contacts * m)
+    r = np.zeros(problem.n)
     if net.n_contacts:
-        problem = ContactProblem.from_network(net, dt, friction=friction, e_n=e_n, e_t=e_t)
         result = solve_contact(problem, method=method, tol=tol, max_iter=max_iter,
                                warm_start=_warm(previous, net.pairs, n_bodies, m), options=options)
         r = np.asarray(result.r, dtype=float).ravel()
-        Hr = problem.H @ r if problem.H is not None else np.zeros(dofs.n_dof)
-    else:
-        Hr = np.zeros(dofs.n_dof)
-    v_new = v + (dt * F + Hr) / M
+    assert problem.M is not None and problem.H is not None and problem.f is not None  # built from a network
+    v = velocity_vector(net, friction)
+    v_new = (problem.f + problem.H @ r) / problem.M.diagonal()  # M v+ = H r + f, f = M v- + dt F
     v_mid = (1.0 - theta) * v + theta * v_new
     x = net.positions + dt * v_mid[dofs.particle_translation]
     if net.cell is not None:  # back into the periodic cell
