@@ -74,7 +74,7 @@ def test_real_local_files(name, n_contacts):
     assert p.info["title"] == title and p.info["source"] == str(path)
 
 
-def test_stored_solutions_are_zero_placeholders():
+def test_stored_solutions_are_zeros_not_references():
     p = read_fclib(DATA / "fclib_local_problem_test.hdf5")
     assert p.info["title"] == "Boxes Stack"
     sol = p.info["solution"]

@@ -44,7 +44,7 @@ Reading
 from the stored ``W``, ``q`` and ``M, H, f, w`` together. ``problem.info`` gets ``source``,
 ``fclib_groups``, ``title``/``description``/``math_info``, ``solution`` and ``guesses`` (dicts of
 arrays) and ``solution_error`` (the natural-map error of the stored ``r``, both scalings, recomputed:
-in the public FCLIB and Siconos files the stored ``r`` is zeros, a placeholder, not a reference).
+in the public FCLIB and Siconos files the stored ``r`` is all zeros: not a reference solution).
 Strings that are not UTF-8 are decoded with U+FFFD replacements (``CubeH8.hdf5`` starts its
 description with a stray byte). ``/fclib_global_rolling`` (rolling friction, spacedim 5) and the
 mixed problems with equality constraints (``G``/``b``, ``V``/``R``/``s``) are refused. Every defect
