@@ -109,7 +109,18 @@ class DofMap:
 
 
 def dof_map(network: ContactNetwork, friction: bool = False) -> DofMap:
-    """The DOF ordering of :func:`equilibrium_matrix` (see the module docstring)."""
+    """The DOF ordering of :func:`equilibrium_matrix` (see the module docstring).
+
+    Computed once per network and friction switch (a network is not changed in
+    place: :meth:`ContactNetwork.replace` makes a new one).
+    """
+    cache = network.__dict__.setdefault("_dof_maps", {})
+    if friction not in cache:
+        cache[friction] = _dof_map(network, friction)
+    return cache[friction]
+
+
+def _dof_map(network: ContactNetwork, friction: bool) -> DofMap:
     n_p, d = network.n_particles, network.dim
     n_rot = (1 if d == 2 else 3) if friction else 0
     per = d + n_rot

@@ -1,4 +1,4 @@
-"""``contactopt generate PROTOCOL --engine md``: build a packing the way the paper did.
+"""``contactopt generate PROTOCOL --engine md|cd``: build a packing the way the paper did.
 
 Protocols (:mod:`contactopt.md.protocols`, defaults pinned there):
 ``biaxial`` (2D biaxial compression, Figs. 1-2), ``uniaxial`` (3D cylinder
@@ -14,6 +14,14 @@ protocol options). ``--snapshots DIR`` writes the networks recorded during the
 shear protocols, and with ``--snapshot-every K`` the network every K steps
 (not for ``simple_shear``, whose networks exist only at whole Lees--Edwards
 periods), as ``DIR/PROTOCOL-STEP.npz``.
+
+``--engine cd`` runs the same protocol with rigid particles by contact
+dynamics (Moreau--Jean; :mod:`contactopt.contact.engine`; not
+``simple_shear``): ``--cd-method``, ``--cd-tol`` and ``--cd-max-iter`` set the
+step solver, ``--dt`` the step (default ``d sqrt(rho / p) / 100``), and
+``--dump-steps DIR`` writes every ``--dump-every``-th step problem as an FCLIB
+file, so every step is a benchmark problem (``contactopt solve`` does not read
+them; :func:`contactopt.read_fclib` and ``contactopt convert`` do).
 
 ``--json`` prints one object with the keys ``protocol``, ``engine``, ``seed``,
 ``status`` (static, max_steps, sheared, interrupted, stopped), ``steps``,
@@ -33,20 +41,24 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-HELP = "generate a packing by MD (biaxial, uniaxial, shear, simple_shear)"
-
-ENGINES = ("md",)
-
+HELP = "generate a packing by MD or contact dynamics (biaxial, uniaxial, shear, simple_shear)"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("protocol", choices=["biaxial", "uniaxial", "shear", "simple_shear"])
-    p.add_argument("--engine", choices=ENGINES, default="md", help="simulation engine (default md)")
+    p.add_argument("--engine", choices=["md", "cd"], default="md",
+                   help="md: soft particles (springs); cd: rigid particles by contact dynamics (default md)")
     p.add_argument("--n", type=int, default=None, help="number of particles (default: the protocol's)")
     p.add_argument("--seed", type=int, default=0, help="seed of the initial state (default 0)")
     p.add_argument("--mu", type=float, default=None, help="particle friction (default: the protocol's)")
     p.add_argument("--system", choices=["A", "B", "C"], default=None, help="shear: the paper's system")
-    p.add_argument("--out", default=None, help="output network file (default PROTOCOL-md-seedS.npz)")
-    p.add_argument("--integrator", choices=["verlet", "gear"], default="verlet")
+    p.add_argument("--out", default=None, help="output network file (default PROTOCOL-ENGINE-seedS.npz)")
+    p.add_argument("--integrator", choices=["verlet", "gear"], default="verlet", help="md: time integrator")
+    p.add_argument("--cd-method", default="nsgs", help="cd: step solver (solve_contact method, default nsgs)")
+    p.add_argument("--cd-tol", type=float, default=None, help="cd: step tolerance, Siconos error (default 1e-6)")
+    p.add_argument("--cd-max-iter", type=int, default=None, help="cd: sweep cap per step (default 5000)")
+    p.add_argument("--dt", type=float, default=None, help="cd: time step [s] (default d sqrt(rho/p) / 100)")
+    p.add_argument("--dump-steps", default=None, metavar="DIR", help="cd: write step problems as FCLIB files")
+    p.add_argument("--dump-every", type=int, default=1, metavar="K", help="cd: with --dump-steps, every K-th step")
     p.add_argument("--kernel", choices=["auto", "numba", "numpy"], default="auto")
     p.add_argument("--checkpoint", default=None, help="checkpoint file (.npz)")
     p.add_argument("--checkpoint-every", type=int, default=10000, help="steps between checkpoints")
@@ -102,15 +114,20 @@ def run(args: argparse.Namespace) -> int:
         print(f"[{p.phase}] step {p.step}  t={p.time:.5g} s  E_k={p.kinetic:.4g} J  E_el={p.elastic:.4g} J  "
               f"walls=({walls})  contacts={p.n_contacts}", file=sys.stderr, flush=True)
 
-    res = generate(proto, seed=args.seed, kernel=args.kernel, integrator=args.integrator,
+    if args.engine != "cd" and (args.dump_steps or args.cd_tol is not None or args.cd_max_iter is not None
+                               or args.dt is not None):
+        raise OptionError("--dump-steps, --cd-tol, --cd-max-iter, --dt: only with --engine cd")
+    res = generate(proto, seed=args.seed, engine=args.engine, kernel=args.kernel, integrator=args.integrator,
+                   cd_method=args.cd_method, cd_tol=args.cd_tol, cd_max_iter=args.cd_max_iter, dt=args.dt,
+                   dump_steps=args.dump_steps, dump_every=args.dump_every,
                    checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every if args.checkpoint else 0,
                    resume=args.resume, callback=show if args.progress else None,
                    progress_every=args.progress, snapshot_every=args.snapshot_every,
                    on_snapshot=write_snapshot if args.snapshot_every else None)
     if snap_dir is not None:
         for net in res.records:
-            cio.write(net, snap_dir / f"{args.protocol}-record-{int(net.meta['md_step']):09d}.npz")
-    out = args.out or f"{args.protocol}-md-seed{args.seed}.npz"
+            cio.write(net, snap_dir / f"{args.protocol}-record-{int(net.meta.get('md_step', net.meta.get('cd_step'))):09d}.npz")
+    out = args.out or f"{args.protocol}-{args.engine}-seed{args.seed}.npz"
     written = cio.write(res.network, out)
     net, chk = res.network, res.check
     summary = {
@@ -130,7 +147,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {net.n_particles} particles, {net.n_contacts} contacts -> {written}")
         if res.status == "interrupted" and args.checkpoint:
             same = [f"--{k.replace('_', '-')} {v}" for k, v in (("n", args.n), ("seed", args.seed), ("mu", args.mu),
-                                                                  ("system", args.system), ("integrator", args.integrator))
+                                                                  ("system", args.system), ("integrator", args.integrator),
+                                                                  ("engine", args.engine))
                     if v is not None]
             print(f"  resume with: contactopt generate {args.protocol} {' '.join(same)} "
                   f"--checkpoint {args.checkpoint} --resume")

@@ -120,16 +120,19 @@ class ContactProblem:
 
         M is factored once (a diagonal M is inverted directly).
         """
+        diagonal = sp.issparse(M) and M.format == "dia" and np.array_equal(M.offsets, [0])
         Ms, Hs = sp.csc_matrix(M, dtype=float), sp.csr_matrix(H, dtype=float)
         n_dof, n = Hs.shape
         if Ms.shape != (n_dof, n_dof):
             raise NetworkError(f"ContactProblem.from_global: M is {Ms.shape}, H has {n_dof} rows")
         fv, wv = _vector(f, n_dof, "f"), _vector(w, n, "w")
-        asym = abs(Ms - Ms.T).max() if Ms.nnz else 0.0
-        if asym > 1e-12 * max(abs(Ms).max(), 1e-300):
-            raise NetworkError(f"ContactProblem.from_global: M is not symmetric (max |M - M^T| = {asym:.3g})")
-        off = Ms - sp.diags(Ms.diagonal())
-        if off.nnz == 0 or not np.any(off.data):
+        if not diagonal:
+            asym = abs(Ms - Ms.T).max() if Ms.nnz else 0.0
+            if asym > 1e-12 * max(abs(Ms).max(), 1e-300):
+                raise NetworkError(f"ContactProblem.from_global: M is not symmetric (max |M - M^T| = {asym:.3g})")
+            off = Ms - sp.diags(Ms.diagonal())
+            diagonal = off.nnz == 0 or not np.any(off.data)
+        if diagonal:
             d = Ms.diagonal()
             if np.any(d <= 0):
                 raise NetworkError(f"ContactProblem.from_global: M[{int(np.flatnonzero(d <= 0)[0])}, same] <= 0")
@@ -172,12 +175,17 @@ class ContactProblem:
         NetworkError
             A stress-controlled periodic cell (no inertia), bad ``dt`` or restitution.
         """
+        return cls._from_network(network, dt, network.resolve_friction(friction, "ContactProblem.from_network"),
+                                 e_n, e_t)
+
+    @classmethod
+    def _from_network(cls, network: ContactNetwork, dt: float, fr: bool, e_n: float, e_t: float) -> ContactProblem:
+        """:meth:`from_network` with the friction switch already decided (``cd_step`` gives its mu explicitly)."""
         if not (np.isfinite(dt) and dt > 0):
             raise OptionError(f"ContactProblem.from_network: dt must be a positive number, got {dt}")
         for name, e in (("e_n", e_n), ("e_t", e_t)):
             if not (0.0 <= e <= 1.0):
                 raise OptionError(f"ContactProblem.from_network: {name} must be in [0, 1], got {e}")
-        fr = network.resolve_friction(friction, "ContactProblem.from_network")
         m = network.dim if fr else 1
         H = equilibrium_matrix(network, fr)
         M = mass_vector(network, fr)

@@ -24,7 +24,8 @@ the step, ``r / h``, as ``forces``.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -59,29 +60,40 @@ class StepResult:
         ``r``, for the next step's warm start (keyed by the network's pairs).
     n_candidates : int
         Contacts within ``detect_margin`` before the activity test.
+    problem : ContactProblem
+        The step's contact problem (what ``--dump-steps`` writes as FCLIB).
+    seconds : dict
+        Wall time of the phases: ``detect`` (candidates and activity),
+        ``assemble`` (the step problem), ``solve`` and ``update``.
     """
 
     network: ContactNetwork
     result: ContactResult | None
     impulses: NDArray[np.float64]
     n_candidates: int
+    problem: ContactProblem
+    seconds: dict[str, float] = field(default_factory=dict)
 
 
 def _pair_keys(pairs: NDArray[np.int64], n_bodies: int) -> NDArray[np.int64]:
     return pairs[:, 0].astype(np.int64) * n_bodies + pairs[:, 1]
 
 
-def _warm(prev: StepResult | None, pairs: NDArray[np.int64], n_bodies: int, m: int) -> NDArray[np.float64] | None:
-    """The previous step's impulses of the contacts that are still active, zero for the new ones."""
-    if prev is None or prev.impulses.size == 0 or prev.impulses.shape[1] != m:
+def _warm(warm: tuple[NDArray[np.int64], NDArray[np.float64]] | None, pairs: NDArray[np.int64], n_bodies: int,
+          m: int) -> NDArray[np.float64] | None:
+    """The earlier step's impulses of the contacts that are still active, zero for the new ones."""
+    if warm is None:
         return None
-    old = _pair_keys(prev.network.pairs, n_bodies)
+    old_pairs, old_r = warm
+    if old_r.size == 0 or old_r.ndim != 2 or old_r.shape[1] != m:
+        return None
+    old = _pair_keys(old_pairs, n_bodies)
     order = np.argsort(old)
     new = _pair_keys(pairs, n_bodies)
     pos = np.clip(np.searchsorted(old[order], new), 0, old.size - 1)
     hit = old[order][pos] == new
     out = np.zeros((pairs.shape[0], m))
-    out[hit] = prev.impulses[order[pos[hit]]]
+    out[hit] = old_r[order[pos[hit]]]
     return out.ravel()
 
 
@@ -104,6 +116,7 @@ def cd_step(
     max_iter: int | None = None,
     detect_margin: float | None = None,
     previous: StepResult | None = None,
+    warm: tuple[NDArray[np.int64], NDArray[np.float64]] | None = None,
     options: dict[str, Any] | None = None,
 ) -> StepResult:
     """Advance ``network`` by one Moreau--Jean step of length ``dt`` (module docstring).
@@ -130,11 +143,15 @@ def cd_step(
         mean radii (anything farther cannot close within the step).
     previous : StepResult, optional
         The last step, whose impulses warm-start this one.
+    warm : (pairs, impulses), optional
+        Instead of ``previous``: the pairs (body indices) and impulses ``r``
+        (n, m) of an earlier step.
     """
     if not 0.5 <= theta <= 1.0:
         raise OptionError(f"cd_step: theta must be in [0.5, 1], got {theta}")
     if not (np.isfinite(dt) and dt > 0):
         raise OptionError(f"cd_step: dt must be a positive number, got {dt}")
+    t0 = time.perf_counter()
     mu_w = mu if mu_wall is None else mu_wall
     friction = mu > 0 or mu_w > 0
     vmax = float(np.abs(network.velocities).max(initial=0.0))
@@ -152,15 +169,20 @@ def cd_step(
     active = cand.gaps + dt * np.minimum(_normal_velocity(cand, friction), 0.0) <= GAP_TOL * float(
         np.mean(network.radii))
     net = cand.subset_contacts(active) if cand.n_contacts else cand
+    t1 = time.perf_counter()
     dofs = dof_map(net, friction)
     m = net.dim if friction else 1
-    problem = ContactProblem.from_network(net, dt, friction=friction, e_n=e_n, e_t=e_t)
+    problem = ContactProblem._from_network(net, dt, friction, e_n, e_t)
+    t2 = time.perf_counter()
     result: ContactResult | None = None
     r = np.zeros(problem.n)
     if net.n_contacts:
+        if warm is None and previous is not None:
+            warm = (previous.network.pairs, previous.impulses)
         result = solve_contact(problem, method=method, tol=tol, max_iter=max_iter,
-                               warm_start=_warm(previous, net.pairs, n_bodies, m), options=options)
+                               warm_start=_warm(warm, net.pairs, n_bodies, m), options=options)
         r = np.asarray(result.r, dtype=float).ravel()
+    t3 = time.perf_counter()
     assert problem.M is not None and problem.H is not None and problem.f is not None  # built from a network
     v = velocity_vector(net, friction)
     v_new = (problem.f + problem.H @ r) / problem.M.diagonal()  # M v+ = H r + f, f = M v- + dt F
@@ -183,7 +205,9 @@ def cd_step(
         bounds.append(dataclasses.replace(nb, velocity=vb) if np.any(sel) else nb)
     out = net.replace(positions=x, velocities=vel, spins=spins, boundaries=bounds, normals=None, points=None,
                       gaps=None, forces=r.reshape(-1, m) / dt if net.n_contacts else None)
-    return StepResult(network=out, result=result, impulses=r.reshape(-1, m), n_candidates=int(cand.n_contacts))
+    seconds = {"detect": t1 - t0, "assemble": t2 - t1, "solve": t3 - t2, "update": time.perf_counter() - t3}
+    return StepResult(network=out, result=result, impulses=r.reshape(-1, m), n_candidates=int(cand.n_contacts),
+                      problem=problem, seconds=seconds)
 
 
 def _normal_velocity(network: ContactNetwork, friction: bool) -> NDArray[np.float64]:

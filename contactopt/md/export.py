@@ -71,7 +71,11 @@ def to_network(state: MDState, hold_as_loaded: Sequence[str] = (), meta: dict[st
     all_shifts = np.vstack([shifts, np.zeros((wp.shape[0], d), dtype=np.int64)])
     info = dict(state.meta)
     info.update(meta or {})
-    info.update({"source": "contactopt.md", "md_step": state.step, "md_time": state.time})
+    if state.integrator == "moreau_jean":  # rigid particles: forces are the last step's mean impulses r / h
+        info.update({"source": "contactopt.cd", "cd_step": state.step, "cd_time": state.time,
+                     "forces": "mean contact force over the last contact-dynamics step, r / h"})
+    else:
+        info.update({"source": "contactopt.md", "md_step": state.step, "md_time": state.time})
     net = ContactNetwork(
         state.x, state.radius, pairs, masses=state.mass, inertia=state.inertia, velocities=state.v,
         spins=state.w, boundaries=boundaries, mu=np.r_[np.full(n_pp, state.law_pp.mu), np.full(wp.shape[0],

@@ -4,7 +4,8 @@ Both advance the particles (positions, velocities, spins), the walls that
 move (driven walls at their imposed speed, loaded walls under
 ``M_k s'' = load_k + wall_force_k - drag_k s'``) and the Lees--Edwards offset,
 rebuild the Verlet list when the skin criterion asks for it, and evaluate the
-forces at the new configuration.
+forces at the new configuration. The third integrator, ``"moreau_jean"``, is
+contact dynamics with rigid particles (:mod:`contactopt.contact.engine`).
 
 Velocity Verlet (kick--drift--kick)::
 
@@ -62,7 +63,16 @@ def _forces(state: MDState, d_max2: float | None = None) -> None:
 
 
 def init_integrator(state: MDState) -> None:
-    """Build the Verlet list, evaluate the forces and (Gear) the derivative arrays of ``state``."""
+    """Build the Verlet list, evaluate the forces and (Gear) the derivative arrays of ``state``.
+
+    Under ``"moreau_jean"`` (contact dynamics) there is no list and no spring:
+    :func:`contactopt.contact.engine.init_moreau_jean`.
+    """
+    if state.integrator == "moreau_jean":
+        from ..contact.engine import init_moreau_jean
+
+        init_moreau_jean(state)
+        return
     rebuild(state)
     evaluate(state)
     if state.integrator == "gear":
@@ -170,8 +180,12 @@ def step(state: MDState) -> None:
     """Advance ``state`` by one time step with its integrator (module docstring)."""
     if state.integrator == "verlet":
         _verlet(state)
-    else:
+    elif state.integrator == "gear":
         _gear(state)
+    else:
+        from ..contact.engine import moreau_jean_step
+
+        moreau_jean_step(state)
     state.time += state.dt
     state.step += 1
     state.phase_step += 1

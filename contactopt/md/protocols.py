@@ -56,6 +56,7 @@ __all__ = [
     "ProtocolResult",
     "generate",
     "PROTOCOLS",
+    "ENGINES",
 ]
 
 STIFFNESS_LEVEL = 1000.0
@@ -141,6 +142,15 @@ def _mean_diameter(r_min: float, r_max: float) -> float:
     return r_min + r_max
 
 
+def _cd_dt(integrator: str, diameter: float, density: float, pressure: float) -> float | None:
+    """The contact-dynamics time step of a protocol (None for MD, whose step comes from the contact time)."""
+    if integrator != "moreau_jean":
+        return None
+    from ..contact.engine import cd_time_step
+
+    return cd_time_step(diameter, density, pressure)
+
+
 @dataclass(frozen=True)
 class BiaxialCompression:
     """2D biaxial compression (paper Sec. II, Figs. 1-2).
@@ -208,6 +218,7 @@ class BiaxialCompression:
         law_pp, law_pw = self.laws()
         return new_state(x, radii, law_pp=law_pp, law_pw=law_pw, density=self.density, box=((0.0, 0.0), (w0, h0)),
                          walls=walls, kernel=kernel, integrator=integrator,
+                         dt=_cd_dt(integrator, _mean_diameter(self.r_min, self.r_max), self.density, self.pressure),
                          meta={"protocol": "biaxial", "params": asdict(self), "seed": seed})
 
     def phases(self) -> list[_Phase]:
@@ -306,8 +317,9 @@ class UniaxialCompression:
         return new_state(x, radii, law_pp=law_pp, law_pw=law_pw, density=self.density,
                          box=((-rc, -rc, 0.0), (rc, rc, h0)), walls=walls,
                          cylinder=CylinderWall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), rc), kernel=kernel,
-                         integrator=integrator, meta={"protocol": "uniaxial", "params": asdict(self), "seed": seed,
-                                                      "cylinder_width_diameters": self.width()})
+                         integrator=integrator, dt=_cd_dt(integrator, d, self.density, self.pressure),
+                         meta={"protocol": "uniaxial", "params": asdict(self), "seed": seed,
+                               "cylinder_width_diameters": self.width()})
 
     def phases(self) -> list[_Phase]:
         return [_Phase("settle", self.max_steps, lambda s: None,
@@ -427,6 +439,10 @@ class SimpleShear:
             raise OptionError(f"shear_rate: must be positive (flow along +x for y increasing), got {self.shear_rate}")
 
     def initial_state(self, seed: int, kernel: str = "auto", integrator: str = "verlet") -> MDState:
+        if integrator == "moreau_jean":
+            raise OptionError("simple_shear: an MD protocol (paper Fig. 9); contact dynamics cannot run it: the "
+                              "affine shrinking of the cell would interpenetrate rigid particles and Lees-Edwards "
+                              "cells are MD only")
         rng = np.random.default_rng(seed)
         radii = rng.uniform(self.r_min, self.r_max, self.n)
         pitch = 2.0 * self.r_max * (1.0 + LATTICE_GAP)
@@ -502,12 +518,26 @@ def _without_shear(state: MDState) -> MDState:
     return st
 
 
+ENGINES = ("md", "cd")
+"""``md``: soft particles (springs, :mod:`contactopt.md`); ``cd``: rigid particles by contact
+dynamics (:mod:`contactopt.contact.engine`)."""
+
+
 def generate(
     protocol: Protocol,
     seed: int = 0,
     *,
+    engine: str = "md",
     kernel: str = "auto",
     integrator: str = "verlet",
+    cd_method: str = "nsgs",
+    cd_tol: float | None = None,
+    cd_theta: float = 0.5,
+    cd_max_iter: int | None = None,
+    cd_e_n: float | None = None,
+    dt: float | None = None,
+    dump_steps: str | os.PathLike[str] | None = None,
+    dump_every: int = 1,
     checkpoint: str | os.PathLike[str] | None = None,
     checkpoint_every: int = 0,
     resume: bool = False,
@@ -525,8 +555,25 @@ def generate(
         The protocol and its parameters (defaults pinned in this module).
     seed : int
         Seed of the initial radii, lattice jitter and assignment.
+    engine : {"md", "cd"}
+        ``"md"``: the MD laws of the protocol; ``"cd"``: the same system with
+        rigid particles by contact dynamics (Moreau--Jean, integrator
+        ``"moreau_jean"``, :mod:`contactopt.contact.engine`: Newton restitution
+        ``e_n`` of the protocol, its friction, the same walls, phases and
+        stopping rule; not :class:`SimpleShear`).
     kernel, integrator
-        See :func:`contactopt.md.simulation.new_state`.
+        See :func:`contactopt.md.simulation.new_state` (MD only).
+    cd_method, cd_tol, cd_theta, cd_max_iter, cd_e_n
+        Contact dynamics: the step solver (:func:`contactopt.contact.solve_contact`), its
+        tolerance (Siconos error; default ``CD_TOL`` of :mod:`contactopt.md.state`), theta of
+        the theta-method, the sweep cap (default ``CD_MAX_ITER``) and Newton's restitution
+        (default the protocol's ``e_n``; 0 is allowed).
+    dt : float, optional
+        Contact dynamics: the time step (default
+        :func:`contactopt.contact.engine.cd_time_step` of the protocol's material and pressure).
+    dump_steps, dump_every
+        Contact dynamics: write the step problem of every ``dump_every``-th step
+        as an FCLIB file ``dump_steps/step_NNNNNNNN.hdf5`` (global form).
     checkpoint, checkpoint_every
         Checkpoint path, written every ``checkpoint_every`` steps, at the end
         of every phase and on interrupt.
@@ -555,8 +602,10 @@ def generate(
         When the final state has no force network (:attr:`StaticCheck.warning`),
         also kept in ``ProtocolResult.warnings`` and in ``describe()`` of the check.
     """
-    from .state import save_checkpoint
+    from .state import CD_MAX_ITER, CD_TOL, save_checkpoint
 
+    if engine not in ENGINES:
+        raise OptionError(f"engine: unknown engine {engine!r}; expected one of {ENGINES}")
     if resume:
         if checkpoint is None or not os.path.exists(checkpoint):
             raise OptionError(f"resume: checkpoint {checkpoint!r} does not exist")
@@ -568,8 +617,29 @@ def generate(
                 f"resume: checkpoint {checkpoint} was written by a {state.meta.get('protocol')!r} run with other "
                 f"parameters ({saved}); resume with the same protocol and parameters"
             )
+        if (state.integrator == "moreau_jean") != (engine == "cd"):
+            raise OptionError(f"resume: checkpoint {checkpoint} was written by the "
+                              f"{'cd' if state.integrator == 'moreau_jean' else 'md'} engine; resume with that engine")
     else:
-        state = protocol.initial_state(seed, kernel, integrator)
+        state = protocol.initial_state(seed, kernel, "moreau_jean" if engine == "cd" else integrator)
+        if engine == "cd":
+            state.cd_method, state.cd_theta = cd_method, float(cd_theta)
+            state.cd_tol = CD_TOL if cd_tol is None else float(cd_tol)
+            state.cd_max_iter = CD_MAX_ITER if cd_max_iter is None else int(cd_max_iter)
+            state.cd_e_n = cd_e_n
+            state.meta["engine"] = "cd"
+            if dt is not None:
+                if not (math.isfinite(dt) and dt > 0):
+                    raise OptionError(f"dt: must be a positive number, got {dt}")
+                state.dt = float(dt)
+    if dt is not None and engine != "cd":
+        raise OptionError("dt: the MD step comes from the contact time (contactopt.md.simulation); dt is for cd")
+    if dump_steps is not None:
+        if engine != "cd":
+            raise OptionError("dump_steps: only the cd engine has step problems to write")
+        if dump_every < 1:
+            raise OptionError(f"dump_every: must be >= 1, got {dump_every}")
+        state.meta["cd_dump"] = {"dir": os.fspath(dump_steps), "every": int(dump_every)}
     tol = (getattr(protocol, "ke_tol", STATIC_KE_TOL), getattr(protocol, "force_tol", STATIC_FORCE_TOL))
     phases = protocol.phases()
     names = [p.name for p in phases]

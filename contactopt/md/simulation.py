@@ -139,7 +139,9 @@ def new_state(
         Time step; default :func:`default_time_step`, checked by :func:`check_time_step`.
     v_ref : float
         Impact speed for the Hertz contact time.
-    integrator : {"verlet", "gear"}
+    integrator : {"verlet", "gear", "moreau_jean"}
+        ``"moreau_jean"`` is contact dynamics (rigid particles,
+        :mod:`contactopt.contact.engine`); it needs ``dt``.
     skin : float, optional
         Verlet skin (length); default ``DEFAULT_SKIN`` times the mean radius.
     kernel : {"auto", "numba", "numpy"}
@@ -186,7 +188,12 @@ def new_state(
         xi=np.zeros((0, d)), wall_xi=np.zeros((0, d)),
     )
     install_walls(state, walls, cylinder)
-    if dt is None:
+    if integrator == "moreau_jean":  # rigid particles: no contact time, the step is the caller's
+        if dt is None or not (math.isfinite(dt) and dt > 0):
+            raise OptionError("dt: contact dynamics (integrator 'moreau_jean') needs a positive time step; "
+                              "see contactopt.contact.engine.cd_time_step")
+        state.dt = float(dt)
+    elif dt is None:
         state.dt = default_time_step(state, v_ref)
     else:
         check_time_step(state, dt, v_ref)

@@ -37,8 +37,12 @@ from .contact_law import ContactLaw
 __all__ = ["MDState", "WALL_KINDS", "INTEGRATORS", "save_checkpoint", "load_checkpoint"]
 
 WALL_KINDS = ("fixed", "driven", "loaded")
-INTEGRATORS = ("verlet", "gear")
+INTEGRATORS = ("verlet", "gear", "moreau_jean")
 CHECKPOINT_VERSION = 1
+CD_TOL = 1e-6
+"""Default tolerance of the contact-dynamics step solves (Siconos error scaling)."""
+CD_MAX_ITER = 5000
+"""Default sweep cap of the contact-dynamics step solves."""
 
 
 def _f(shape: tuple[int, ...] = (0,)) -> Any:
@@ -95,6 +99,16 @@ class MDState:
         Protocol bookkeeping (which phase, steps done in it).
     meta : dict
         JSON-serialisable protocol settings and records.
+    cd_theta, cd_method, cd_tol, cd_max_iter, cd_e_n
+        Settings of the ``"moreau_jean"`` integrator (contact dynamics,
+        :mod:`contactopt.contact.engine`): theta of the theta-method, the
+        :func:`~contactopt.contact.solve_contact` method, its tolerance
+        (Siconos error scaling), sweep cap, and Newton's restitution
+        coefficient (None: the laws' ``e_n``; 0 is allowed here, not in MD).
+    cd_pairs, cd_impulse : arrays
+        Contacts (body indices) and impulses of the last contact-dynamics step (its warm start).
+    cd_last : StepResult or None
+        The last contact-dynamics step (not checkpointed).
     """
 
     x: NDArray[np.float64]
@@ -154,6 +168,14 @@ class MDState:
     phase: str = ""
     phase_step: int = 0
     meta: dict[str, Any] = field(default_factory=dict)
+    cd_theta: float = 0.5
+    cd_method: str = "nsgs"
+    cd_tol: float = CD_TOL
+    cd_max_iter: int = CD_MAX_ITER
+    cd_e_n: float | None = None
+    cd_pairs: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    cd_impulse: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 1)))
+    cd_last: Any = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if self.integrator not in INTEGRATORS:
@@ -193,8 +215,9 @@ class MDState:
 
 
 _SCALARS = ("dt", "integrator", "skin", "kernel", "cyl_radius", "shear_rate", "le_offset", "le_ref", "time",
-            "step", "n_rebuilds", "phase", "phase_step")
-_SPECIAL = ("law_pp", "law_pw", "wall_names", "meta", "gear_x", "gear_phi", "gear_wall") + _SCALARS
+            "step", "n_rebuilds", "phase", "phase_step", "cd_theta", "cd_method", "cd_tol", "cd_max_iter",
+            "cd_e_n")
+_SPECIAL = ("law_pp", "law_pw", "wall_names", "meta", "gear_x", "gear_phi", "gear_wall", "cd_last") + _SCALARS
 
 
 def save_checkpoint(state: MDState, path: str | os.PathLike[str]) -> Path:
