@@ -3,14 +3,17 @@ agreement of the HiGHS and Clarabel engines, and the shortcuts against plain LPs
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from contactopt import ContactNetwork, Wall, library
+from contactopt import ContactNetwork, Wall, library, read
 from contactopt.detect import detect_pairs
 from contactopt.errors import OptionError
 from contactopt.static import StaticProblem, Status
+from contactopt.static import bounds as bounds_mod
 from contactopt.static.bounds import force_bounds
 from contactopt.static.highs_ import lp_data
 
@@ -182,3 +185,140 @@ def test_dependent_equilibrium_rows_are_not_called_infeasible():
     assert b.report.status is Status.SOLVED
     r0 = np.asarray(net.meta["r0"])[:, 0]
     assert np.all(b.lo[:3] <= r0[:3] + 1e-7) and np.all(b.hi[:3] >= r0[:3] - 1e-7)
+
+
+# ---------------------------------------------------------------- every bound checked by contactopt
+
+DATA = Path(__file__).parent / "data"
+
+
+def _assert_attained(b, problem: StaticProblem) -> None:
+    """Every finite bound is the normal force of a solution that passes contactopt's own check."""
+    rep = b.report
+    zero_tol = (bounds_mod.ZERO_TOL if rep.method == "highs" else bounds_mod.CLARABEL_ZERO_TOL) * problem.f_ref
+    for a in rep.contacts:
+        a = int(a)
+        for sense, value, status in (("min", b.lo[a], rep.lo_status[a]), ("max", b.hi[a], rep.hi_status[a])):
+            assert status in ("verified", "shortcut", "unbounded"), (a, sense, status)
+            if status == "unbounded":
+                assert sense == "max" and np.isposinf(value) and rep.unbounded[a]
+                continue
+            r = (rep.solutions if status == "verified" else rep.witnesses)[(a, sense)]
+            rs = r.ravel() / problem.f_ref
+            assert problem.equilibrium_residual(rs) <= rep.check_tol
+            assert problem.cone_violation(rs) <= rep.check_tol
+            if status == "verified":
+                assert value == pytest.approx(max(r[a, 0], 0.0), rel=1e-12, abs=1e-300)
+            else:
+                assert value == 0.0 and r[a, 0] <= zero_tol
+    assert rep.n_verified == rep.n_checked and rep.unverified.size == 0
+    assert rep.max_residual <= rep.check_tol and rep.max_cone_violation <= rep.check_tol
+
+
+@pytest.mark.parametrize("method", ["highs", "clarabel"])
+def test_every_bound_attained_by_a_checked_solution_hyperstatic(method):
+    net = rectangle_network()
+    p = StaticProblem.from_network(net, friction=False)
+    b = force_bounds(p, method=method, keep_solutions=True)
+    assert b.report.status is Status.SOLVED
+    _assert_attained(b, p)
+    assert np.count_nonzero(b.report.lo_status == "shortcut") > 0  # witnesses were needed
+
+
+def test_every_bound_attained_by_a_checked_solution_3d_friction():
+    p = StaticProblem.from_network(library.sphere_pyramid(), friction=True)
+    b = force_bounds(p, keep_solutions=True)
+    assert b.report.method == "clarabel" and b.report.status is Status.SOLVED
+    _assert_attained(b, p)
+
+
+@pytest.mark.parametrize("sample, contacts", [("liggghts_walls_3d", [0, 200, 455, 598]),
+                                              ("lammps_3d_N500", [450])])
+def test_dem_frictional_bounds_are_checked(sample, contacts):
+    """The two samples whose unscaled Clarabel solves failed contactopt's check (docs/static.md)."""
+    p = StaticProblem.from_network(read(DATA / sample), friction=True)
+    b = force_bounds(p, contacts=contacts, keep_solutions=True)
+    assert b.report.status is Status.SOLVED, b.report.message
+    assert b.report.scale > 10  # <N> is tens of load units: the engine's unknowns are r / <N>
+    _assert_attained(b, p)
+    assert np.all(b.lo[contacts] <= b.hi[contacts])
+
+
+@pytest.fixture
+def perturbed_clarabel(monkeypatch):
+    """Clarabel's answers to ``max r_{contact,n}`` raised by 5 % of their largest force (out of equilibrium);
+    ``contact`` None (the start) perturbs nothing, ``attempts`` selects which solver attempts are perturbed."""
+    state = {"contact": None, "attempts": (0, 1), "m": 1}
+    orig = bounds_mod._ClarabelBounds._solve
+
+    def solve(self, q, attempt):
+        name, y, it = orig(self, q, attempt)
+        if state["contact"] is None:
+            return name, y, it
+        target = np.zeros_like(q)
+        target[state["contact"] * state["m"]] = -1.0
+        if y is not None and attempt in state["attempts"] and np.array_equal(q, target):
+            y = y.copy()
+            y[::state["m"]] += 0.05 * np.abs(y).max()
+        return name, y, it
+
+    monkeypatch.setattr(bounds_mod._ClarabelBounds, "_solve", solve)
+    return state
+
+
+def test_unverifiable_bound_is_flagged_not_returned(perturbed_clarabel):
+    net = rectangle_network()
+    p = StaticProblem.from_network(net, friction=False)
+    good = force_bounds(p, method="clarabel")
+    perturbed_clarabel.update(contact=3, m=1)
+    with pytest.warns(RuntimeWarning, match=r"1 bound\(s\) are nan: 1 contact\(s\) whose optimiser failed"):
+        b = force_bounds(p, method="clarabel")
+    rep = b.report
+    assert np.isnan(b.hi[3]) and rep.hi_status[3] == "unverified" and rep.unverified.tolist() == [3]
+    assert rep.status is Status.INACCURATE and rep.status is not Status.SOLVED
+    assert rep.n_checked == rep.n_verified + 2 and rep.n_retried == 1  # both attempts rejected
+    others = np.arange(net.n_contacts) != 3
+    np.testing.assert_allclose(b.hi[others], good.hi[others], atol=1e-6)
+    np.testing.assert_allclose(b.lo, good.lo, atol=1e-6)
+    assert "1 contacts unverified" in str(rep)
+
+
+def test_retry_recovers_a_rejected_answer(perturbed_clarabel):
+    p = StaticProblem.from_network(rectangle_network(), friction=False)
+    perturbed_clarabel.update(contact=3, m=1, attempts=(0,))
+    b = force_bounds(p, method="clarabel", keep_solutions=True)
+    rep = b.report
+    assert rep.status is Status.SOLVED and rep.hi_status[3] == "verified" and rep.n_retried == 1
+    assert rep.n_checked == rep.n_verified + 1
+    assert p.equilibrium_residual(rep.solutions[(3, "max")].ravel() / p.f_ref) <= rep.check_tol
+
+
+def test_unverifiable_highs_answers_and_rays_are_flagged(monkeypatch):
+    orig_run = bounds_mod._HighsBounds.run
+
+    def run(self, cols, sign, attempt=0):
+        kind, x, val, it = orig_run(self, cols, sign, attempt)
+        if kind == "optimal" and len(cols) == 1 and cols[0] == 0 and sign < 0:
+            x = x.copy()
+            x[0] += 0.5  # max r_0: a larger value than the optimum, out of equilibrium
+            val = -x[0]
+        return kind, x, val, it
+
+    monkeypatch.setattr(bounds_mod._HighsBounds, "run", run)
+    p = StaticProblem.from_network(rectangle_network(), friction=False)
+    with pytest.warns(RuntimeWarning, match="failed contactopt's check"):
+        b = force_bounds(p, method="highs")
+    assert np.isnan(b.hi[0]) and b.report.hi_status[0] == "unverified" and b.report.unverified.tolist() == [0]
+    assert np.isfinite(b.hi[1:]).all() and np.isfinite(b.lo).all()
+    # an unbounded maximisation without a ray to verify is not reported as inf
+    monkeypatch.setattr(bounds_mod._HighsBounds, "run", orig_run)
+    monkeypatch.setattr(bounds_mod._HighsBounds, "ray", lambda self: None)
+    with pytest.warns(RuntimeWarning, match="failed contactopt's check"):
+        b = force_bounds(library.disk_four_walls(), friction=False, method="highs")
+    assert np.all(np.isnan(b.hi)) and set(b.report.hi_status) == {"unverified"}
+    assert not b.report.unbounded.any()
+
+
+def test_check_tol_must_be_positive():
+    with pytest.raises(OptionError, match="check_tol must be a positive number, got 0.0"):
+        force_bounds(library.disk_in_corner(), friction=False, check_tol=0.0)

@@ -54,6 +54,10 @@ def test_keyboard_interrupt_returns_the_bounds_so_far(method):
     np.testing.assert_allclose(b.lo[:4], full.lo[:4], atol=1e-6)
     np.testing.assert_allclose(b.hi[:4], full.hi[:4], atol=1e-6)
     assert np.isnan(b.lo[4:]).all() and np.isnan(b.hi[4:]).all()
+    # the per-bound statuses say which bounds were completed (and checked) and which were not reached
+    assert set(rep.lo_status[:4]) <= {"verified", "shortcut"} and set(rep.hi_status[:4]) <= {"verified", "unbounded"}
+    assert set(rep.lo_status[4:]) == {""} and set(rep.hi_status[4:]) == {""}
+    assert rep.n_verified == rep.n_checked and rep.max_residual <= rep.check_tol
 
 
 def test_progress_must_be_bool_or_callable():
