@@ -69,18 +69,19 @@ the bound is nan with status ``"unverified"`` (:attr:`BoundsReport.lo_status`,
 :class:`RuntimeWarning` lists the contacts.
 
 Clarabel scale: the scaled forces ``r`` of a DEM packing are of order
-``<N>`` = 50-120 load units (``f_ref``, the load per loaded contact, is the
-weight of one grain, a deep contact carries many), while the interior point's
+``<N>``, 57-122 load units on the 3D samples of ``tests/data`` (``f_ref`` is
+the load per contact of the loaded DOFs, :mod:`.problem`), while the interior point's
 tolerances are relative to ``max(1, ...)`` of its iterates and the objective
 ``+-r_a`` has unit coefficients. Unscaled, Clarabel ended ``NumericalError``
-or ``AlmostSolved`` on most solves of the 3D DEM samples, with cone
-violations up to 3.5e-6 <N> or residuals up to 1.7e-4 <N> (docs/static.md,
-"Force bounds"). The engine therefore solves for ``y = r / s``, with ``s``
-the ``<N>`` of a first, unscaled feasibility solve (the scale probe, one more
-SOCP; :attr:`BoundsReport.scale`): the same SOCPs then end ``Solved``, with
-residuals below 1e-8 and cone violations below 5e-8 <N>. Tighter tolerances
-did not help (``tol_feas = tol_gap = 1e-9``: the same iterations and the
-same degraded last step). HiGHS works in the scaled units of
+or ``AlmostSolved`` on 24 of 26 SOCPs measured on two 3D DEM samples, with
+cone violations up to 3.5e-6 <N> or residuals up to 2e-4 <N>
+(docs/static.md, "Force bounds"). The engine therefore solves for ``y = r /
+s``, with ``s`` the ``<N>`` of a first, unscaled feasibility solve (the scale probe, one more
+SOCP; :attr:`BoundsReport.scale`): the same 26 SOCPs then end ``Solved``,
+and on the seven samples the accepted optimisers have residuals below 1e-8
+and cone violations below 6e-8 <N> (one answer in 386 needed the retry).
+Tighter tolerances did not help (``tol_feas = tol_gap = 1e-9``: the same
+iterations and the same answers). HiGHS works in the scaled units of
 :class:`StaticProblem` (its primal feasibility tolerance is absolute, 1e-7
 load units, far below ``check_tol`` <N>).
 """
