@@ -21,7 +21,27 @@ static transfer relaxation) is one of
 
 ``m = 1``: ``r = max(0, -q / W)``. ``m = 2``: closed form, ``e = +-1`` and
 ``rho = -q_n / (W_nn + mu e W_nt)``; the sign is the one for which ``e u_t <=
-0``. ``m = 3``: ``e = (cos t, sin t)``; ``u_n = 0`` gives ``rho(t) = -q_n /
+0``. ``m = 3`` (:func:`_fast3`): separation if ``q_n >= 0``; else the
+closed-form sticking test (the 3x3 system ``W r = -q`` by Cramer's rule,
+accepted inside the cone); else a semismooth Newton on the Alart--Curnier
+function
+
+.. math::
+
+    F_n = r_n - \max(0, d_n), \quad d_n = r_n - \rho_n u_n, \qquad
+    F_t = r_t - P_{D(\mu \max(0, d_n))}(r_t - \rho_t u_t),
+
+``rho_n = 1 / W_nn``, ``rho_t = 2 / (W_t1t1 + W_t2t2)``, ``D(b)`` the disk of
+radius ``b``, whose zeros are exactly the Coulomb solutions; its generalised
+Jacobian is ``J = A + B W`` with ``A, B`` read off the active piece (normal
+open or closed; tangent free, sticking or sliding, where ``dF_t = dr_t - e db -
+G dz``, ``e = z / |z|``, ``G = (b / |z|)(I - e e^T)``). It starts from the
+previous reaction when that is loaded, else from the projected sticking guess,
+with an Armijo line search on ``1/2 ||F||^2``, and stops at round-off
+(:data:`NEWTON_RTOL`) or after :data:`NEWTON_STEPS` steps. Its answer is
+accepted when its local error is <= :data:`LOCAL_TOL`. Otherwise (rare: none
+on the FCLIB files' sweeps checked) the sliding angle search below runs
+(:func:`_search3`): ``e = (cos t, sin t)``; ``u_n = 0`` gives ``rho(t) = -q_n /
 (W d)_n`` with ``d = (1, mu e)``, and the sliding condition is the root of
 ``g(t) = u_t(t) x e(t)`` (cross product) with ``u_t . e < 0``. A contact
 that was sliding is first tried in the bracket of half-width
@@ -31,9 +51,9 @@ Illinois false position to the last bit of ``t``, and the root of smallest
 local error is kept. Should no
 candidate reach :data:`LOCAL_TOL` (a root pair closer than the sampling), the
 scan is repeated at :data:`N_ANGLES_FINE` angles; the answer is always the
-candidate (separation, projected sticking guess, previous reaction, sliding
-roots) of least local natural-map error, so it is never worse than the
-reaction the sweep started from. The local error is the natural map
+candidate (separation, projected sticking guess, previous reaction, Newton's
+iterate, sliding roots) of least local natural-map error, so it is never worse
+than the reaction the sweep started from. The local error is the natural map
 ``||r - P_K(r - u~)||`` over ``max(||q||, ||r||, ||u||)`` (the Siconos
 scaling of the one contact).
 
@@ -41,7 +61,10 @@ Sweep
 -----
 ``u = W r + q`` is kept up to date in place: a change ``dr`` of contact ``a``
 adds ``W[:, a] dr`` (CSC columns of W). Over-relaxation ``omega`` replaces
-the local answer ``x`` by ``P_K((1 - omega) r_a + omega x)``.
+the local answer ``x`` by ``P_K((1 - omega) r_a + omega x)``. :func:`_sweeps` runs
+several sweeps in one call and :func:`_error` evaluates the Siconos-scaled
+error without temporaries (equal to :meth:`ContactProblem.error`, tested), so
+that a small problem's sweeps are not dominated by Python calls.
 """
 
 from __future__ import annotations
@@ -64,6 +87,12 @@ N_ANGLES = 48
 N_ANGLES_FINE = 1024
 """Sampled sliding angles of its second, finer scan."""
 WARM_ANGLE = 0.05
+NEWTON_STEPS = 30
+"""Most semismooth Newton steps of the 3D local solver before it falls back to the angle search."""
+NEWTON_RTOL = 1e-15
+"""The local Newton stops when ``||F||`` is below this times the scale of ``r`` (``||r||_1``, ``||q||_1 / W_nn``)."""
+LINE_SEARCH_STEPS = 12
+"""Most step halvings of its line search."""
 """Half-width (radians) of the first bracket, about the angle of a contact that was sliding."""
 
 
@@ -71,6 +100,8 @@ class Kernels(NamedTuple):
     """The kernel set of one path (compiled or plain)."""
 
     sweep: Callable[..., float]
+    sweeps: Callable[..., float]
+    error: Callable[..., float]
     local_solve: Callable[..., np.ndarray]
     compiled: bool
 
@@ -169,6 +200,167 @@ def _scan3(W: np.ndarray, q: np.ndarray, mu: float, n_angles: int, best: np.ndar
     return best_err
 
 
+def _ac_residual3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float, r2: float, rho_n: float,
+                  rho_t: float) -> tuple[float, float, float]:
+    """Alart--Curnier function ``F`` of one 3D contact at ``r = (r0, r1, r2)`` (module docstring)."""
+    u0 = W[0, 0] * r0 + W[0, 1] * r1 + W[0, 2] * r2 + q[0]
+    u1 = W[1, 0] * r0 + W[1, 1] * r1 + W[1, 2] * r2 + q[1]
+    u2 = W[2, 0] * r0 + W[2, 1] * r1 + W[2, 2] * r2 + q[2]
+    dn = r0 - rho_n * u0
+    z1 = r1 - rho_t * u1
+    z2 = r2 - rho_t * u2
+    b = mu * dn if dn > 0.0 else 0.0
+    nz = np.sqrt(z1 * z1 + z2 * z2)
+    f0 = rho_n * u0 if dn > 0.0 else r0
+    if b == 0.0:
+        return f0, r1, r2
+    if nz <= b:
+        return f0, rho_t * u1, rho_t * u2
+    return f0, r1 - b * z1 / nz, r2 - b * z2 / nz
+
+
+def _ac_jacobian3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float, r2: float, rho_n: float,
+                  rho_t: float, J: np.ndarray) -> None:
+    """A generalised Jacobian ``J = A + B W`` of :func:`_ac_residual3` at ``r`` (module docstring)."""
+    u0 = W[0, 0] * r0 + W[0, 1] * r1 + W[0, 2] * r2 + q[0]
+    u1 = W[1, 0] * r0 + W[1, 1] * r1 + W[1, 2] * r2 + q[1]
+    u2 = W[2, 0] * r0 + W[2, 1] * r1 + W[2, 2] * r2 + q[2]
+    dn = r0 - rho_n * u0
+    z1 = r1 - rho_t * u1
+    z2 = r2 - rho_t * u2
+    b = mu * dn if dn > 0.0 else 0.0
+    nz = np.sqrt(z1 * z1 + z2 * z2)
+    if dn > 0.0:  # F_n = rho_n u_n
+        J[0, 0], J[0, 1], J[0, 2] = rho_n * W[0, 0], rho_n * W[0, 1], rho_n * W[0, 2]
+    else:  # F_n = r_n
+        J[0, 0], J[0, 1], J[0, 2] = 1.0, 0.0, 0.0
+    if b == 0.0:  # F_t = r_t
+        J[1, 0], J[1, 1], J[1, 2] = 0.0, 1.0, 0.0
+        J[2, 0], J[2, 1], J[2, 2] = 0.0, 0.0, 1.0
+    elif nz <= b:  # F_t = rho_t u_t
+        J[1, 0], J[1, 1], J[1, 2] = rho_t * W[1, 0], rho_t * W[1, 1], rho_t * W[1, 2]
+        J[2, 0], J[2, 1], J[2, 2] = rho_t * W[2, 0], rho_t * W[2, 1], rho_t * W[2, 2]
+    else:
+        # F_t = r_t - b e, e = z / |z|: dF_t = dr_t - e db - G dz, db = mu (dr_n - rho_n du_n),
+        # dz = dr_t - rho_t du_t, G = (b / |z|) (I - e e^T)
+        e1 = z1 / nz
+        e2 = z2 / nz
+        g = b / nz
+        G11 = g * (1.0 - e1 * e1)
+        G12 = -g * e1 * e2
+        G22 = g * (1.0 - e2 * e2)
+        db0, db1, db2 = mu * (1.0 - rho_n * W[0, 0]), -mu * rho_n * W[0, 1], -mu * rho_n * W[0, 2]
+        za0, za1, za2 = -rho_t * W[1, 0], 1.0 - rho_t * W[1, 1], -rho_t * W[1, 2]
+        zb0, zb1, zb2 = -rho_t * W[2, 0], -rho_t * W[2, 1], 1.0 - rho_t * W[2, 2]
+        J[1, 0] = -e1 * db0 - G11 * za0 - G12 * zb0
+        J[1, 1] = 1.0 - e1 * db1 - G11 * za1 - G12 * zb1
+        J[1, 2] = -e1 * db2 - G11 * za2 - G12 * zb2
+        J[2, 0] = -e2 * db0 - G12 * za0 - G22 * zb0
+        J[2, 1] = -e2 * db1 - G12 * za1 - G22 * zb1
+        J[2, 2] = 1.0 - e2 * db2 - G12 * za2 - G22 * zb2
+
+
+def _solve3(A: np.ndarray, b0: float, b1: float, b2: float) -> tuple[float, float, float, bool]:
+    """``A^-1 b`` of a 3x3 system by Cramer's rule, and whether ``|det A|`` is above 1e-13 times the product of
+    the row norms (else the system is treated as singular)."""
+    c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+    c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+    c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+    det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+    size = 1.0
+    for i in range(3):
+        size *= np.sqrt(A[i, 0] * A[i, 0] + A[i, 1] * A[i, 1] + A[i, 2] * A[i, 2])
+    if not abs(det) > 1e-13 * size:
+        return 0.0, 0.0, 0.0, False
+    x0 = (b0 * c00 + b1 * (A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]) + b2 * (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1])) / det
+    x1 = (b0 * c01 + b1 * (A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]) + b2 * (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2])) / det
+    x2 = (b0 * c02 + b1 * (A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]) + b2 * (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0])) / det
+    return x0, x1, x2, True
+
+
+def _local_error3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float, r2: float) -> float:
+    """:func:`_local_error` of the 3D reaction ``(r0, r1, r2)``, without temporaries."""
+    u0 = W[0, 0] * r0 + W[0, 1] * r1 + W[0, 2] * r2 + q[0]
+    u1 = W[1, 0] * r0 + W[1, 1] * r1 + W[1, 2] * r2 + q[1]
+    u2 = W[2, 0] * r0 + W[2, 1] * r1 + W[2, 2] * r2 + q[2]
+    x0 = r0 - (u0 + mu * np.sqrt(u1 * u1 + u2 * u2))
+    x1 = r1 - u1
+    x2 = r2 - u2
+    nt = np.sqrt(x1 * x1 + x2 * x2)
+    if nt <= mu * x0 and x0 >= 0.0:
+        p0, p1, p2 = x0, x1, x2
+    elif mu * nt <= -x0:
+        p0, p1, p2 = 0.0, 0.0, 0.0
+    else:
+        p0 = (x0 + mu * nt) / (1.0 + mu * mu)
+        p1 = x1 * mu * p0 / nt if nt > 0.0 else 0.0
+        p2 = x2 * mu * p0 / nt if nt > 0.0 else 0.0
+    f0, f1, f2 = r0 - p0, r1 - p1, r2 - p2
+    nf = np.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    den = max(np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]), np.sqrt(r0 * r0 + r1 * r1 + r2 * r2),
+              np.sqrt(u0 * u0 + u1 * u1 + u2 * u2))
+    return nf / den if den > 0.0 else nf
+
+
+def _ac_newton3(W: np.ndarray, q: np.ndarray, mu: float, r: np.ndarray, J: np.ndarray) -> None:
+    """Semismooth Newton on the Alart--Curnier function of one 3D contact, in place on ``r`` (``J`` a 3x3
+    work array), with a backtracking (Armijo) line search on ``1/2 ||F||^2``; stops after
+    :data:`NEWTON_STEPS` steps, at round-off (:data:`NEWTON_RTOL`), or when a step is singular or the
+    line search fails (module docstring)."""
+    rho_n = 1.0 / W[0, 0]
+    wt = 0.5 * (W[1, 1] + W[2, 2])
+    rho_t = 1.0 / wt if wt > 0.0 else rho_n
+    qs = rho_n * (abs(q[0]) + abs(q[1]) + abs(q[2]))  # the scale of r
+    r0, r1, r2 = r[0], r[1], r[2]
+    f0, f1, f2 = _ac_residual3(W, q, mu, r0, r1, r2, rho_n, rho_t)
+    th = f0 * f0 + f1 * f1 + f2 * f2
+    for _ in range(NEWTON_STEPS):
+        if th <= (NEWTON_RTOL * max(abs(r0) + abs(r1) + abs(r2), qs)) ** 2:
+            break
+        _ac_jacobian3(W, q, mu, r0, r1, r2, rho_n, rho_t, J)
+        d0, d1, d2, ok = _solve3(J, -f0, -f1, -f2)
+        if not ok:
+            break
+        t = 1.0
+        accepted = False
+        for _ls in range(LINE_SEARCH_STEPS):
+            f0, f1, f2 = _ac_residual3(W, q, mu, r0 + t * d0, r1 + t * d1, r2 + t * d2, rho_n, rho_t)
+            tht = f0 * f0 + f1 * f1 + f2 * f2
+            if tht <= (1.0 - 1e-4 * t) * th:
+                accepted = True
+                break
+            t *= 0.5
+        if not accepted:
+            break
+        r0, r1, r2, th = r0 + t * d0, r1 + t * d1, r2 + t * d2, tht
+    r[0], r[1], r[2] = r0, r1, r2
+
+
+def _fast3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndarray, J: np.ndarray) -> bool:
+    """The 3D local solve without the angle search: separation, the closed-form sticking test, else
+    semismooth Newton from the previous reaction (or the projected sticking guess). Writes ``out`` and
+    returns True when the answer is exact (Newton's to :data:`LOCAL_TOL`); False leaves it to the search."""
+    if q[0] >= 0.0:
+        out[0] = out[1] = out[2] = 0.0
+        return True
+    if not W[0, 0] > 0.0:
+        return False
+    x0, x1, x2, ok = _solve3(W, -q[0], -q[1], -q[2])
+    nt = np.sqrt(x1 * x1 + x2 * x2)
+    if ok and x0 >= 0.0 and nt <= mu * x0:
+        out[0], out[1], out[2] = x0, x1, x2
+        return True
+    if r0[0] > 0.0:
+        out[0], out[1], out[2] = r0[0], r0[1], r0[2]
+    elif ok and mu * nt > -x0 and nt > 0.0:
+        s = (x0 + mu * nt) / (1.0 + mu * mu)
+        out[0], out[1], out[2] = s, x1 * mu * s / nt, x2 * mu * s / nt
+    else:
+        out[0], out[1], out[2] = -q[0] / W[0, 0], 0.0, 0.0
+    _ac_newton3(W, q, mu, out, J)
+    return _local_error3(W, q, mu, out[0], out[1], out[2]) <= LOCAL_TOL
+
+
 def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.ndarray:
     """Exact Coulomb solution of one contact ``u = W r + q`` (module docstring); ``r0`` the previous reaction."""
     m = q.shape[0]
@@ -177,6 +369,11 @@ def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.
         if q[0] < 0.0 and W[0, 0] > 0.0:
             out[0] = -q[0] / W[0, 0]
         return out
+    if m == 3:
+        out = np.zeros(3)
+        if _fast3(W, q, mu, r0, out, np.empty((3, 3))):
+            return out
+        return _search3(W, q, mu, r0, out)
     if q[0] >= 0.0:
         return np.zeros(m)
     x, ok = _solve_small(W, -q)  # sticking: u = 0
@@ -206,6 +403,12 @@ def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.
             if _local_error(W, q, mu, cand) < best_err:
                 best = cand
         return best
+
+
+def _search3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, newton: np.ndarray) -> np.ndarray:
+    """The 3D local solve by angle search (module docstring), when :func:`_fast3` was not exact; ``newton``
+    is Newton's last iterate, one more candidate."""
+    x, ok = _solve_small(W, -q)
     best = r0.copy()
     best_err = _local_error(W, q, mu, best)
     if ok:
@@ -221,6 +424,9 @@ def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.
         if err < best_err:
             best_err, best = err, cand
         return best
+    err = _local_error(W, q, mu, newton)
+    if err < best_err:
+        best_err, best = err, newton.copy()
     nt0 = np.sqrt(r0[1] * r0[1] + r0[2] * r0[2])
     if r0[0] > 0.0 and nt0 >= (1.0 - 1e-6) * mu * r0[0]:  # previously sliding: search near its angle first
         t0 = np.arctan2(r0[2], r0[1])
@@ -237,11 +443,25 @@ def _sweep(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nda
     """One Gauss--Seidel sweep over ``order``, in place on ``r`` and ``u``; returns max |dr| (module docstring)."""
     m = Wd.shape[1]
     dmax = 0.0
+    ra = np.empty(m)
+    qa = np.empty(m)
+    x = np.empty(m)
+    J = np.empty((3, 3))
     for a in order:
         base = a * m
-        ra = r[base:base + m].copy()
-        qa = u[base:base + m] - _matvec(Wd[a], ra, np.zeros(m))
-        x = _local_solve(Wd[a], qa, mu[a], ra)
+        Wa = Wd[a]
+        for i in range(m):
+            ra[i] = r[base + i]
+        for i in range(m):
+            s = u[base + i]
+            for j in range(m):
+                s -= Wa[i, j] * ra[j]
+            qa[i] = s
+        if m == 3:
+            if not _fast3(Wa, qa, mu[a], ra, x, J):
+                x = _search3(Wa, qa, mu[a], ra, x)
+        else:
+            x = _local_solve(Wa, qa, mu[a], ra)
         if omega != 1.0:
             x = _project((1.0 - omega) * ra + omega * x, mu[a])
         for k in range(m):
@@ -255,14 +475,66 @@ def _sweep(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nda
     return dmax
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_slide3", "_refine3", "_bracket3", "_scan3", "_local_solve", "_sweep")
-_PLAIN = Kernels(_sweep, _local_solve, False)
+def _sweeps(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndarray, mu: np.ndarray,
+            r: np.ndarray, u: np.ndarray, order: np.ndarray, omega: float, n_sweeps: int) -> float:
+    """``n_sweeps`` sweeps of :func:`_sweep` in one call; returns the last max |dr|."""
+    dmax = 0.0
+    for _ in range(n_sweeps):
+        dmax = _sweep(indptr, indices, data, Wd, mu, r, u, order, omega)
+    return dmax
+
+
+def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) -> float:
+    """Siconos-scaled natural-map error ``||F|| / max(||q||, ||r||, ||u||)`` of ``r`` with ``u = W r + q``
+    given (:meth:`ContactProblem.error`, the same formula without temporaries)."""
+    nf = 0.0
+    nr = 0.0
+    nu = 0.0
+    for a in range(r.shape[0] // m):
+        base = a * m
+        for k in range(m):
+            nr += r[base + k] * r[base + k]
+            nu += u[base + k] * u[base + k]
+        if m == 1:
+            f = r[base] - max(r[base] - u[base], 0.0)
+            nf += f * f
+            continue
+        ut = 0.0
+        for k in range(1, m):
+            ut += u[base + k] * u[base + k]
+        x0 = r[base] - (u[base] + mu[a] * np.sqrt(ut))
+        nt = 0.0
+        for k in range(1, m):
+            xk = r[base + k] - u[base + k]
+            nt += xk * xk
+        nt = np.sqrt(nt)
+        if nt <= mu[a] * x0 and x0 >= 0.0:  # r_a - u~_a inside the cone: F_a = u~_a
+            f = r[base] - x0
+            nf += f * f + ut
+            continue
+        if mu[a] * nt <= -x0:  # projection at the apex: F_a = r_a
+            for k in range(m):
+                nf += r[base + k] * r[base + k]
+            continue
+        p0 = (x0 + mu[a] * nt) / (1.0 + mu[a] * mu[a])
+        f = r[base] - p0
+        nf += f * f
+        for k in range(1, m):
+            xk = r[base + k] - u[base + k]
+            f = r[base + k] - (xk * mu[a] * p0 / nt if nt > 0.0 else 0.0)
+            nf += f * f
+    den = max(q_norm, np.sqrt(nr), np.sqrt(nu))
+    return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
+
+
+_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_fast3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error")
+_PLAIN = Kernels(_sweep, _sweeps, _error, _local_solve, False)
 _COMPILED: list[Kernels] = []
 
 
 def _compile() -> Kernels:
     ns = compile_namespace(globals(), _KERNEL_NAMES)
-    return Kernels(ns["_sweep"], ns["_local_solve"], True)
+    return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_local_solve"], True)
 
 
 def kernels(backend: str = "auto") -> Kernels:

@@ -3,13 +3,15 @@
 Each sweep visits the contacts in turn; contact ``a``, the others fixed,
 gets the exact Coulomb solution of its one-contact problem ``u_a = W_aa r_a +
 q_a'``, ``q_a' = q_a + sum_{b != a} W_ab r_b`` (:mod:`._kernels`: closed form
-for m = 1, 2; an angle search with bisection for m = 3, local error <=
-1e-14), and ``u = W r + q`` is updated at once, so the next contact sees the
+for m = 1, 2; for m = 3 the sticking test in closed form, else a semismooth
+Newton on the Alart--Curnier function, the angle search only as its
+fallback; local error <= 1e-14), and ``u = W r + q`` is updated at once, so the next contact sees the
 new impulse. Without friction this is projected Gauss--Seidel on the LCP.
 
-Stopping: contactopt's Siconos-scaled error (:meth:`ContactProblem.error`,
-from ``r`` with ``u`` recomputed) is evaluated every ``check_every`` sweeps
-and after the last; ``solved`` when it is <= ``tol``, else ``max_iter``.
+Stopping: contactopt's Siconos-scaled error (:meth:`ContactProblem.error`'s
+formula, evaluated by the compiled :func:`._kernels._error`, from ``r`` with
+``u`` recomputed) is evaluated every ``check_every`` sweeps (run in one
+kernel call) and after the last; ``solved`` when it is <= ``tol``, else ``max_iter``.
 """
 
 from __future__ import annotations
@@ -79,16 +81,20 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
     order = np.arange(nc, dtype=np.int64)
     if order_name == "reversed":
         order = order[::-1].copy()
-    err = problem.error(r, "siconos", u)
+    q_norm = float(np.linalg.norm(problem.q))
+    err = k.error(r, u, problem.mu, m, q_norm)
     sweeps, dmax = 0, 0.0
     while err > tol and sweeps < cap:
+        n = min(check - sweeps % check, cap - sweeps)  # sweeps up to the next error evaluation
         if order_name == "random":
-            order = rng.permutation(nc).astype(np.int64)
-        dmax = float(k.sweep(indptr, indices, data, Wd, problem.mu, r, u, order, omega))
-        sweeps += 1
-        if sweeps % check == 0 or sweeps == cap:
-            u = np.asarray(problem.W @ r + problem.q)  # drop the round-off of the incremental updates
-            err = problem.error(r, "siconos", u)
+            for _ in range(n):
+                order = rng.permutation(nc).astype(np.int64)
+                dmax = float(k.sweep(indptr, indices, data, Wd, problem.mu, r, u, order, omega))
+        else:
+            dmax = float(k.sweeps(indptr, indices, data, Wd, problem.mu, r, u, order, omega, n))
+        sweeps += n
+        u = np.asarray(problem.W @ r + problem.q)  # drop the round-off of the incremental updates
+        err = k.error(r, u, problem.mu, m, q_norm)
     status = Status.SOLVED if err <= tol else Status.MAX_ITER
     msg = (f"NSGS: error {err:.2e} after {sweeps} sweeps" if status is Status.SOLVED
            else f"NSGS: error {err:.2e} > tol {tol:g} after {sweeps} sweeps (max_iter)")
