@@ -216,15 +216,15 @@ def test_nsgs_options_warm_start_and_status():
 def test_bad_input():
     p3 = random_problem(n_bodies=4, n_contacts=4, m=3, mu=0.3, seed=0)
     p1 = random_problem(n_bodies=4, n_contacts=4, m=1, mu=0.0, seed=0)
-    with pytest.raises(OptionError, match="unknown method 'pgs'; available: nsgs, clarabel, osqp, lemke"):
+    with pytest.raises(OptionError, match="unknown method 'pgs'; available: nsgs, clarabel, osqp, lemke, newton"):
         solve_contact(p1, method="pgs")
     with pytest.raises(OptionError, match=r"unknown option\(s\) \['sweeps'\].*valid: backend, check_every"):
         solve_contact(p1, options={"sweeps": 3})
     with pytest.raises(OptionError, match="valid: none"):
         solve_contact(p1, method="lemke", options={"eps": 1e-9})
-    with pytest.raises(OptionError, match="osqp' cannot solve.*3D Coulomb.*methods that can: nsgs, clarabel$"):
+    with pytest.raises(OptionError, match="osqp' cannot solve.*3D Coulomb.*methods that can: nsgs, clarabel, newton$"):
         solve_contact(p3, method="osqp")
-    with pytest.raises(OptionError, match="lemke' cannot solve.*frictionless.*methods that can: nsgs, clarabel$"):
+    with pytest.raises(OptionError, match="lemke' cannot solve.*frictionless.*methods that can: nsgs, clarabel, newton$"):
         solve_contact(p3, method="lemke")
     with pytest.raises(OptionError, match="order 'zigzag' unknown; valid: natural, reversed, random"):
         solve_contact(p1, options={"order": "zigzag"})

@@ -28,8 +28,8 @@ function
 
 .. math::
 
-    F_n = r_n - \max(0, d_n), \quad d_n = r_n - \rho_n u_n, \qquad
-    F_t = r_t - P_{D(\mu \max(0, d_n))}(r_t - \rho_t u_t),
+    F_n = r_n - \\max(0, d_n), \\quad d_n = r_n - \\rho_n u_n, \\qquad
+    F_t = r_t - P_{D(\\mu \\max(0, d_n))}(r_t - \\rho_t u_t),
 
 ``rho_n = 1 / W_nn``, ``rho_t = 2 / (W_t1t1 + W_t2t2)``, ``D(b)`` the disk of
 radius ``b``, whose zeros are exactly the Coulomb solutions; its generalised

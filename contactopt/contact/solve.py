@@ -12,6 +12,10 @@ Methods (docs/contact.md)
     ADMM on the same QPs for the frictionless LCP and the faceted 2D cone (:mod:`.osqp_`); not 3D.
 ``"lemke"``
     Complementary pivoting, frictionless LCPs of at most 500 unknowns (:mod:`.lemke`).
+``"newton"``
+    Semismooth Newton on the Alart--Curnier function of all contacts (sparse
+    LU, line search) inside a proximal-point loop (:mod:`.newton`); every m,
+    singular W included.
 
 Status
 ------
@@ -47,6 +51,7 @@ METHODS: dict[str, str] = {
     "clarabel": "contactopt.contact.clarabel_",
     "osqp": "contactopt.contact.osqp_",
     "lemke": "contactopt.contact.lemke",
+    "newton": "contactopt.contact.newton",
 }
 """Method name -> backend module, which defines ``OPTIONS`` (valid keys with
 one-line descriptions), ``unsupported(problem) -> str | None`` and
@@ -82,9 +87,9 @@ def solve_contact(
         ``||F|| / max(||q||, ||r||, ||u||)``.
     max_iter : int, optional
         Sweeps (nsgs), pivots (lemke), convex solves of the fixed point
-        (clarabel, osqp); method default when None.
+        (clarabel, osqp), Newton steps (newton); method default when None.
     warm_start : (n,) array_like, optional
-        Initial impulses (nsgs, osqp; ignored by clarabel and lemke).
+        Initial impulses (nsgs, osqp, newton; ignored by clarabel and lemke).
     options : dict, optional
         Method settings; unknown keys raise an error listing the valid ones.
 
@@ -130,7 +135,7 @@ def solve_contact(
         if ws.size != problem.n or not np.all(np.isfinite(ws)):
             raise OptionError(f"solve_contact: warm_start must be {problem.n} finite numbers, got {ws.size}")
     t0 = time.perf_counter()
-    if method == "nsgs":  # compile (or load) the kernels outside the solve time
+    if method in ("nsgs", "newton"):  # compile (or load) the kernels outside the solve time
         from ._kernels import kernels
 
         kernels(str(opts.get("backend", "auto")))
