@@ -14,7 +14,8 @@ contactopt
 ``solve_contact(problem, method, tol=1e-8, max_iter=MAX_ITER[method])`` for
 every method of :data:`contactopt.contact.METHODS`; a method that cannot take
 the problem raises ``OptionError``, recorded as ``unsupported`` with the
-message. The nsgs kernels are compiled by a warm-up solve before any timing.
+message. The nsgs kernels (also used by newton's error check) are compiled by a warm-up solve before any
+timing.
 Time: ``result.solve_time`` (the solve; not reading the file, not the kernel
 set-up), best of up to 3 runs (3 below 2 s, 2 below 20 s, 1 above).
 
@@ -84,10 +85,11 @@ TEST_DATA = ROOT / "tests" / "data" / "fclib"
 SHARED_DATA = ROOT.parent.parent / "shared" / "data" / "fclib"
 RESULTS = Path(__file__).resolve().parent / "results" / "cd_fclib.json"
 TOL = 1e-8
-METHODS = ("nsgs", "clarabel", "osqp", "lemke")
-MAX_ITER: dict[str, int | None] = {"nsgs": 20000, "clarabel": 100, "osqp": 100, "lemke": None}
-"""Caps: sweeps (nsgs), fixed-point convex solves (clarabel, osqp); lemke: its default 50 n + 100 pivots."""
-QUICK_MAX_ITER: dict[str, int | None] = {"nsgs": 2000, "clarabel": 30, "osqp": 30, "lemke": None}
+METHODS = ("nsgs", "newton", "clarabel", "osqp", "lemke")
+MAX_ITER: dict[str, int | None] = {"nsgs": 20000, "newton": 1000, "clarabel": 100, "osqp": 100, "lemke": None}
+"""Caps: sweeps (nsgs), Newton steps (newton), fixed-point convex solves (clarabel, osqp); lemke: its default
+50 n + 100 pivots."""
+QUICK_MAX_ITER: dict[str, int | None] = {"nsgs": 2000, "newton": 200, "clarabel": 30, "osqp": 30, "lemke": None}
 SICONOS_PYTHON = "/usr/bin/python3"
 SICONOS_SOLVERS = ("NSGS", "PROX", "ADMM")
 SICONOS_MAX_ITER = {"NSGS": 20000, "PROX": 1000, "ADMM": 20000}
@@ -350,7 +352,7 @@ def warm_up() -> None:
     from contactopt.contact import ContactProblem
 
     p = ContactProblem(W=sp.csr_matrix(np.eye(3) * 2.0), q=np.array([-1.0, 0.1, 0.0]), mu=np.array([0.5]), m=3)
-    for method in ("nsgs", "clarabel"):
+    for method in ("nsgs", "newton", "clarabel"):
         co.solve_contact(p, method=method)
     p1 = ContactProblem(W=sp.csr_matrix([[2.0]]), q=np.array([-1.0]), mu=np.array([0.0]), m=1)
     for method in ("osqp", "lemke"):

@@ -196,6 +196,29 @@ def test_numba_sweep_equals_the_python_sweep(m):
     assert np.allclose(out[0][1], out[1][1], rtol=1e-12, atol=1e-14)
 
 
+
+@pytest.mark.parametrize("m", [1, 2, 3])
+def test_compiled_error_and_multi_sweep_kernels(m):
+    # the kernels' error (used by nsgs and newton to stop) is ContactProblem.error's formula, on points inside,
+    # on and outside the cones; several sweeps in one call are the same sweeps one by one
+    p = random_problem(n_bodies=15, n_contacts=30, m=m, mu=0.4, seed=20 + m)
+    rng = np.random.default_rng(1)
+    q_norm = float(np.linalg.norm(p.q))
+    for backend in ("numba", "python"):
+        for _ in range(5):
+            r = rng.standard_normal(p.n) * (rng.random(p.n) < 0.7)
+            u = p.W @ r + p.q
+            assert kernels(backend).error(r, u, p.mu, m, q_norm) == pytest.approx(p.error(r, "siconos", u), rel=1e-13)
+    Wc = p.W.tocsc()
+    args = (Wc.indptr.astype(np.int64), Wc.indices.astype(np.int64), Wc.data, diagonal_blocks(p), p.mu)
+    order = np.arange(p.n_contacts, dtype=np.int64)
+    r1, u1, r2, u2 = np.zeros(p.n), p.q.copy(), np.zeros(p.n), p.q.copy()
+    for _ in range(3):
+        kernels("numba").sweep(*args, r1, u1, order, 1.0)
+    kernels("numba").sweeps(*args, r2, u2, order, 1.0, 3)
+    assert np.array_equal(r1, r2) and np.array_equal(u1, u2)
+
+
 def test_nsgs_options_warm_start_and_status():
     p = random_problem(n_bodies=20, n_contacts=40, m=3, mu=0.5, seed=4)
     base = solve_contact(p, tol=1e-9)
