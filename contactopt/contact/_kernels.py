@@ -22,8 +22,8 @@ static transfer relaxation) is one of
 ``m = 1``: ``r = max(0, -q / W)``. ``m = 2``: closed form, ``e = +-1`` and
 ``rho = -q_n / (W_nn + mu e W_nt)``; the sign is the one for which ``e u_t <=
 0``. ``m = 3`` (:func:`_fast3`): separation if ``q_n >= 0``; else the
-closed-form sticking test (the 3x3 system ``W r = -q`` by Cramer's rule,
-accepted inside the cone); else a semismooth Newton on the Alart--Curnier
+closed-form sticking test (the 3x3 system ``W r = -q`` by Cramer's rule and
+one step of iterative refinement, accepted inside the cone); else a semismooth Newton on the Alart--Curnier
 function
 
 .. math::
@@ -346,6 +346,11 @@ def _fast3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndar
     if not W[0, 0] > 0.0:
         return False
     x0, x1, x2, ok = _solve3(W, -q[0], -q[1], -q[2])
+    if ok:  # one step of iterative refinement: Cramer's rule alone left local errors up to 1e-14
+        e0, e1, e2, _ = _solve3(W, -(W[0, 0] * x0 + W[0, 1] * x1 + W[0, 2] * x2 + q[0]),
+                                -(W[1, 0] * x0 + W[1, 1] * x1 + W[1, 2] * x2 + q[1]),
+                                -(W[2, 0] * x0 + W[2, 1] * x1 + W[2, 2] * x2 + q[2]))
+        x0, x1, x2 = x0 + e0, x1 + e1, x2 + e2
     nt = np.sqrt(x1 * x1 + x2 * x2)
     if ok and x0 >= 0.0 and nt <= mu * x0:
         out[0], out[1], out[2] = x0, x1, x2
