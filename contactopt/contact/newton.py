@@ -48,12 +48,12 @@ or when ``sigma`` exceeds :data:`SIGMA_MAX` times the largest diagonal entry
 of each contact's diagonal block, :data:`RHO` = 10 (option ``rho``). The zeros
 of ``F`` do not depend on ``rho``, its Newton path does: on the FCLIB file
 spheres-in-a-box-98-i10000-256-10 (256 contacts, W of rank 566 for 768
-unknowns) the inner Newton stalled at error 1.9e-6 with ``rho = 1`` (line
-searches cutting the step to ~1e-3 as contacts near the stick-slip boundary
-switch piece), and reached 1.9e-9 in 52 Newton steps with ``rho = 10`` and
-``SIGMA0 = 1e-8``; with ``SIGMA0 = 1e-4`` it needed 223 steps (short proximal
-steps). Every file of the FCLIB set reaches 1e-8 with these defaults
-(docs/contact.md).
+unknowns) the Newton stalled at error 1.8e-6 (1000 steps) with ``rho = 1``
+(line searches cutting the step to ~1e-3 as contacts near the stick-slip
+boundary switch piece), and reached 3.6e-12 in 31 Newton steps with ``rho =
+10`` and ``SIGMA0 = 1e-8``; with ``SIGMA0 = 1e-4`` it needed 229 steps (short
+proximal steps), with :data:`INNER_STEPS` = 25 instead of 10, 52. Every file of
+the FCLIB set reaches 1e-8 with these defaults (docs/contact.md).
 
 References
 ----------
@@ -90,11 +90,12 @@ SIGMA_MAX = 1e4
 """Bounds of the proximal weight, times the largest diagonal entry of W."""
 NU = 10.0
 """Factor by which the proximal weight changes."""
-INNER_STEPS = 25
+INNER_STEPS = 10
 """Most Newton steps of one proximal subproblem."""
 INNER_RTOL = 1e-12
 """The inner Newton stops when the proximal ||F|| is below this times max(||r||, ||rho q||)."""
 LINE_SEARCH_STEPS = 20
+"""Most step halvings of the line search before the subproblem is given up."""
 RHO = 10.0
 """Alart--Curnier scalings: ``rho_n = RHO / (W + sigma I)_nn``, ``rho_t = RHO / mean((W + sigma I)_tt)``."""
 
@@ -129,6 +130,15 @@ def alart_curnier(R: NDArray[np.float64], U: NDArray[np.float64], mu: NDArray[np
     F : (n_contacts, m) ndarray
     A, B : (n_contacts, m, m) ndarrays or None
         ``dF_a = A_a dr_a + B_a du_a`` on the active piece.
+
+    Examples
+    --------
+    A sticking contact (``r`` inside the cone, ``u = 0``) is a zero:
+
+    >>> F, A, B = alart_curnier(np.array([[1.0, 0.2, 0.0]]), np.zeros((1, 3)), np.array([0.5]), np.ones(1),
+    ...                         np.ones(1))
+    >>> F.tolist()
+    [[0.0, 0.0, 0.0]]
     """
     nc, m = R.shape
     dn = R[:, 0] - rho_n * U[:, 0]
