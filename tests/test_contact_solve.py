@@ -198,8 +198,8 @@ def test_numba_sweep_equals_the_python_sweep(m):
 
 
 @pytest.mark.parametrize("m", [1, 2, 3])
-def test_compiled_error_and_multi_sweep_kernels(m):
-    # the kernels' error (used by nsgs and newton to stop) is ContactProblem.error's formula, on points inside,
+def test_compiled_error_diagonal_blocks_and_multi_sweep_kernels(m):
+    # the kernels' diagonal blocks and error (used by nsgs and newton to stop) is ContactProblem.error's formula, on points inside,
     # on and outside the cones; several sweeps in one call are the same sweeps one by one
     p = random_problem(n_bodies=15, n_contacts=30, m=m, mu=0.4, seed=20 + m)
     rng = np.random.default_rng(1)
@@ -211,6 +211,8 @@ def test_compiled_error_and_multi_sweep_kernels(m):
             assert kernels(backend).error(r, u, p.mu, m, q_norm) == pytest.approx(p.error(r, "siconos", u), rel=1e-13)
     Wc = p.W.tocsc()
     args = (Wc.indptr.astype(np.int64), Wc.indices.astype(np.int64), Wc.data, diagonal_blocks(p), p.mu)
+    for backend in ("numba", "python"):
+        assert np.array_equal(kernels(backend).diagonal_blocks(*args[:3], m), args[3])
     order = np.arange(p.n_contacts, dtype=np.int64)
     r1, u1, r2, u2 = np.zeros(p.n), p.q.copy(), np.zeros(p.n), p.q.copy()
     for _ in range(3):

@@ -102,6 +102,7 @@ class Kernels(NamedTuple):
     sweep: Callable[..., float]
     sweeps: Callable[..., float]
     error: Callable[..., float]
+    diagonal_blocks: Callable[..., np.ndarray]
     local_solve: Callable[..., np.ndarray]
     compiled: bool
 
@@ -489,6 +490,19 @@ def _sweeps(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nd
     return dmax
 
 
+def _diagonal_blocks(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, m: int) -> np.ndarray:
+    """The contacts' diagonal blocks ``W_aa`` (n_contacts, m, m) from W's CSC arrays (duplicates summed)."""
+    nc = (indptr.shape[0] - 1) // m
+    Wd = np.zeros((nc, m, m))
+    for col in range(indptr.shape[0] - 1):
+        a = col // m
+        for p in range(indptr[col], indptr[col + 1]):
+            row = indices[p]
+            if row // m == a:
+                Wd[a, row % m, col % m] += data[p]
+    return Wd
+
+
 def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) -> float:
     """Siconos-scaled natural-map error ``||F|| / max(||q||, ||r||, ||u||)`` of ``r`` with ``u = W r + q``
     given (:meth:`ContactProblem.error`, the same formula without temporaries)."""
@@ -532,14 +546,14 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_fast3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error")
-_PLAIN = Kernels(_sweep, _sweeps, _error, _local_solve, False)
+_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_fast3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_diagonal_blocks")
+_PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _local_solve, False)
 _COMPILED: list[Kernels] = []
 
 
 def _compile() -> Kernels:
     ns = compile_namespace(globals(), _KERNEL_NAMES)
-    return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_local_solve"], True)
+    return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_diagonal_blocks"], ns["_local_solve"], True)
 
 
 def kernels(backend: str = "auto") -> Kernels:

@@ -74,10 +74,10 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
     Wc.sort_indices()
     indptr, indices, data = (np.ascontiguousarray(Wc.indptr, dtype=np.int64),
                              np.ascontiguousarray(Wc.indices, dtype=np.int64), np.ascontiguousarray(Wc.data))
-    Wd = diagonal_blocks(problem)
+    Wd = k.diagonal_blocks(indptr, indices, data, m)
     r = np.zeros(problem.n) if warm_start is None else np.array(warm_start, dtype=float)
     u = np.asarray(problem.W @ r + problem.q)
-    rng = np.random.default_rng(int(options.get("seed", 0)))
+    rng = np.random.default_rng(int(options.get("seed", 0))) if order_name == "random" else None
     order = np.arange(nc, dtype=np.int64)
     if order_name == "reversed":
         order = order[::-1].copy()
@@ -86,7 +86,7 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
     sweeps, dmax = 0, 0.0
     while err > tol and sweeps < cap:
         n = min(check - sweeps % check, cap - sweeps)  # sweeps up to the next error evaluation
-        if order_name == "random":
+        if rng is not None:
             for _ in range(n):
                 order = rng.permutation(nc).astype(np.int64)
                 dmax = float(k.sweep(indptr, indices, data, Wd, problem.mu, r, u, order, omega))
