@@ -10,6 +10,7 @@ import scipy.sparse as sp
 
 from contactopt import OptionError, Status
 from contactopt.contact import ContactProblem, solve_contact
+from contactopt.contact._kernels import kernels
 from contactopt.contact.newton import alart_curnier
 
 from test_contact_solve import random_problem, rel
@@ -100,7 +101,8 @@ def test_warm_start_from_the_solution_and_caps():
 
 @pytest.mark.parametrize("m", [1, 2, 3])
 def test_alart_curnier_jacobian_matches_finite_differences(m):
-    # dF = A dr + B du on the active piece: away from the piece boundaries, central differences agree
+    # dF = A dr + B du on the active piece: away from the piece boundaries, central differences agree;
+    # the compiled kernel the solver uses equals the numpy reference
     rng = np.random.default_rng(m)
     nc = 200
     R = rng.standard_normal((nc, m)) * rng.uniform(0.1, 2.0, (nc, 1))
@@ -110,6 +112,11 @@ def test_alart_curnier_jacobian_matches_finite_differences(m):
     rho_n, rho_t = rng.uniform(0.5, 2.0, nc), rng.uniform(0.5, 2.0, nc)
     F, A, B = alart_curnier(R, U, mu, rho_n, rho_t)
     assert A is not None and B is not None
+    for backend in ("numba", "python"):  # the kernel twin used by the solver computes the same
+        Fk, Ak, Bk = np.empty_like(F), np.empty_like(A), np.empty_like(B)
+        th = kernels(backend).alart_curnier(R, U, mu, rho_n, rho_t, Fk, Ak, Bk, True)
+        assert np.allclose(Fk, F, rtol=1e-14, atol=1e-15) and th == pytest.approx(float(np.sum(F * F)), rel=1e-13)
+        assert np.allclose(Ak, A, rtol=1e-14, atol=1e-15) and np.allclose(Bk, B, rtol=1e-14, atol=1e-15)
     h = 1e-7
     checked = 0
     for k in range(m):

@@ -103,6 +103,7 @@ class Kernels(NamedTuple):
     sweeps: Callable[..., float]
     error: Callable[..., float]
     diagonal_blocks: Callable[..., np.ndarray]
+    alart_curnier: Callable[..., float]
     local_solve: Callable[..., np.ndarray]
     compiled: bool
 
@@ -490,6 +491,61 @@ def _sweeps(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nd
     return dmax
 
 
+def _alart_curnier(R: np.ndarray, U: np.ndarray, mu: np.ndarray, rho_n: np.ndarray, rho_t: np.ndarray,
+                   F: np.ndarray, A: np.ndarray, B: np.ndarray, jacobian: bool) -> float:
+    """Alart--Curnier function of every contact into ``F`` (n_contacts, m) and, when ``jacobian``, its blocks
+    into ``A``, ``B`` (n_contacts, m, m); returns ``||F||^2`` (:func:`contactopt.contact.newton.alart_curnier`,
+    the same formulas contact by contact)."""
+    nc, m = R.shape
+    total = 0.0
+    for a in range(nc):
+        dn = R[a, 0] - rho_n[a] * U[a, 0]
+        closed = dn > 0.0
+        F[a, 0] = rho_n[a] * U[a, 0] if closed else R[a, 0]
+        if jacobian:
+            for i in range(m):
+                for j in range(m):
+                    A[a, i, j] = 0.0
+                    B[a, i, j] = 0.0
+            if closed:
+                B[a, 0, 0] = rho_n[a]
+            else:
+                A[a, 0, 0] = 1.0
+        if m > 1:
+            b = mu[a] * dn if closed else 0.0
+            nz = 0.0
+            for k in range(1, m):
+                z = R[a, k] - rho_t[a] * U[a, k]
+                nz += z * z
+            nz = np.sqrt(nz)
+            if b <= 0.0:  # free tangent: F_t = r_t
+                for k in range(1, m):
+                    F[a, k] = R[a, k]
+                    if jacobian:
+                        A[a, k, k] = 1.0
+            elif nz <= b:  # sticking: F_t = rho_t u_t
+                for k in range(1, m):
+                    F[a, k] = rho_t[a] * U[a, k]
+                    if jacobian:
+                        B[a, k, k] = rho_t[a]
+            else:  # sliding: F_t = r_t - b e, e = z / |z|
+                g = b / nz
+                for k in range(1, m):
+                    ek = (R[a, k] - rho_t[a] * U[a, k]) / nz
+                    F[a, k] = R[a, k] - b * ek
+                    if jacobian:
+                        A[a, k, 0] = -mu[a] * ek
+                        B[a, k, 0] = mu[a] * rho_n[a] * ek
+                        for j in range(1, m):
+                            ej = (R[a, j] - rho_t[a] * U[a, j]) / nz
+                            G = g * ((1.0 if j == k else 0.0) - ek * ej)
+                            A[a, k, j] = (1.0 if j == k else 0.0) - G
+                            B[a, k, j] = rho_t[a] * G
+        for k in range(m):
+            total += F[a, k] * F[a, k]
+    return total
+
+
 def _diagonal_blocks(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, m: int) -> np.ndarray:
     """The contacts' diagonal blocks ``W_aa`` (n_contacts, m, m) from W's CSC arrays (duplicates summed)."""
     nc = (indptr.shape[0] - 1) // m
@@ -546,14 +602,14 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_fast3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_diagonal_blocks")
-_PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _local_solve, False)
+_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_fast3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_diagonal_blocks", "_alart_curnier")
+_PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _alart_curnier, _local_solve, False)
 _COMPILED: list[Kernels] = []
 
 
 def _compile() -> Kernels:
     ns = compile_namespace(globals(), _KERNEL_NAMES)
-    return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_diagonal_blocks"], ns["_local_solve"], True)
+    return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_diagonal_blocks"], ns["_alart_curnier"], ns["_local_solve"], True)
 
 
 def kernels(backend: str = "auto") -> Kernels:

@@ -76,7 +76,7 @@ from numpy.typing import NDArray
 
 from ..errors import OptionError
 from ..static.result import RawSolution, Status
-from ._kernels import kernels
+from ._kernels import Kernels, kernels
 from .problem import ContactProblem
 
 __all__ = ["OPTIONS", "MAX_ITER", "unsupported", "solve", "alart_curnier"]
@@ -103,7 +103,7 @@ OPTIONS = {
     "sigma": f"initial proximal weight, times max diag W (default {SIGMA0:g}; 0 starts without one)",
     "inner_steps": f"most Newton steps per proximal subproblem (default {INNER_STEPS})",
     "rho": f"Alart--Curnier scaling factor, rho_n = rho / W_nn (default {RHO:g})",
-    "backend": "kernel path of the error evaluation: auto, numba or python (default auto)",
+    "backend": "kernel path of the Alart--Curnier function and the error: auto, numba or python (default auto)",
 }
 
 
@@ -179,8 +179,11 @@ def alart_curnier(R: NDArray[np.float64], U: NDArray[np.float64], mu: NDArray[np
 class _Prox:
     """The proximal problem ``u = (W + sigma I) r + (q - sigma r_k)`` in block-sparse form."""
 
-    def __init__(self, problem: ContactProblem, sigma: float, r_k: NDArray[np.float64], rho: float) -> None:
+    def __init__(self, problem: ContactProblem, sigma: float, r_k: NDArray[np.float64], rho: float,
+                 kernels: Kernels) -> None:
         m, nc = problem.m, problem.n_contacts
+        self.kernels = kernels  # the compiled (or plain) twin of alart_curnier, into these buffers:
+        self._F, self._A, self._B = np.empty((nc, m)), np.empty((nc, m, m)), np.empty((nc, m, m))
         self.m, self.sigma = m, sigma
         Ws = (problem.W + sigma * sp.identity(problem.n, format="csr")).tocsr()
         self.W = Ws
@@ -208,14 +211,14 @@ class _Prox:
         m = self.m
         R = r.reshape(-1, m)
         U = (self.W @ r + self.q).reshape(-1, m)
-        F, A, B = alart_curnier(R, U, mu, self.rho_n, self.rho_t, jacobian)
+        F, A, B = self._F, self._A, self._B
+        self.kernels.alart_curnier(R, U, mu, self.rho_n, self.rho_t, F, A, B, jacobian)
         if not jacobian:
-            return F.ravel(), None
-        assert A is not None and B is not None
+            return F.ravel().copy(), None
         data = B[self.block_row] @ self.blocks
         data[self.diag] += A
         J = sp.bsr_matrix((data, self.indices, self.indptr), shape=self.shape).tocsc()
-        return F.ravel(), J
+        return F.ravel().copy(), J
 
 
 def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start: NDArray[np.float64] | None,
@@ -250,7 +253,7 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
         outer += 1
         r_k = center.copy()
         try:
-            prox = _Prox(problem, sigma, r_k, rho)
+            prox = _Prox(problem, sigma, r_k, rho, k)
         except np.linalg.LinAlgError:
             sigma = max(sigma * NU, SIGMA_MIN * wmax)
             continue
