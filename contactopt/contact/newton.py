@@ -258,13 +258,14 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
             sigma = max(sigma * NU, SIGMA_MIN * wmax)
             continue
         x = r_k.copy()
+        q_scale = float(np.linalg.norm(prox.rho_n.repeat(m) * prox.q))
         F, J = prox.residual(x, mu, True)
         th = 0.5 * float(F @ F)
         converged = False
         for _ in range(inner_steps):
             if steps >= cap:
                 break
-            scale = max(float(np.linalg.norm(x)), float(np.linalg.norm(prox.rho_n.repeat(m) * prox.q)))
+            scale = max(float(np.linalg.norm(x)), q_scale)
             if np.sqrt(2.0 * th) <= INNER_RTOL * scale:
                 converged = True
                 break
