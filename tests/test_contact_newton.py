@@ -7,13 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from test_contact_solve import random_problem, rel
 
 from contactopt import OptionError, Status
 from contactopt.contact import ContactProblem, solve_contact
 from contactopt.contact._kernels import kernels
 from contactopt.contact.newton import alart_curnier
-
-from test_contact_solve import random_problem, rel
 
 FCLIB_DATA = Path(__file__).parent / "data" / "fclib"
 

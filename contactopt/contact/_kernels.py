@@ -390,26 +390,26 @@ def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.
             nt += x[k] * x[k]
         if x[0] >= 0.0 and np.sqrt(nt) <= mu * x[0]:
             return x
-    if m == 2:
-        best = r0.copy()
-        best_err = _local_error(W, q, mu, best)
-        for e in (1.0, -1.0):
-            den = W[0, 0] + mu * e * W[0, 1]
-            if den > 0.0:
-                cand = np.zeros(2)
-                cand[0] = -q[0] / den
-                cand[1] = mu * e * cand[0]
-                ut = W[1, 0] * cand[0] + W[1, 1] * cand[1] + q[1]
-                if e * ut <= 0.0:
-                    return cand
-                err = _local_error(W, q, mu, cand)
-                if err < best_err:
-                    best_err, best = err, cand
-        if ok:
-            cand = _project(x, mu)
-            if _local_error(W, q, mu, cand) < best_err:
-                best = cand
-        return best
+    # m = 2: sliding along e = +-1
+    best = r0.copy()
+    best_err = _local_error(W, q, mu, best)
+    for e in (1.0, -1.0):
+        den = W[0, 0] + mu * e * W[0, 1]
+        if den > 0.0:
+            cand = np.zeros(2)
+            cand[0] = -q[0] / den
+            cand[1] = mu * e * cand[0]
+            ut = W[1, 0] * cand[0] + W[1, 1] * cand[1] + q[1]
+            if e * ut <= 0.0:
+                return cand
+            err = _local_error(W, q, mu, cand)
+            if err < best_err:
+                best_err, best = err, cand
+    if ok:
+        cand = _project(x, mu)
+        if _local_error(W, q, mu, cand) < best_err:
+            best = cand
+    return best
 
 
 def _search3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, newton: np.ndarray) -> np.ndarray:
