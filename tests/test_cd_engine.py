@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 
 import numpy as np
 import pytest
@@ -16,7 +18,7 @@ from contactopt.md.equilibrium import static_check
 from contactopt.md.export import to_network
 from contactopt.md.protocols import BiaxialCompression, SimpleShear, generate
 from contactopt.md.simulation import new_state, run
-from contactopt.md.state import load_checkpoint, save_checkpoint
+from contactopt.md.state import load_checkpoint
 
 G = 9.81
 
@@ -50,14 +52,20 @@ def test_column_comes_to_rest_carrying_the_weights() -> None:
     assert co.solve_static(net, friction=True).status == "solved"
 
 
-def test_checkpoint_resumes_bit_for_bit(tmp_path) -> None:
+def test_ctrl_c_checkpoint_resumes_bit_for_bit(tmp_path) -> None:
     a = _column()
     run(a, 60)
     b = _column()
-    run(b, 25)
-    save_checkpoint(b, tmp_path / "cd.npz")
-    c = load_checkpoint(tmp_path / "cd.npz")
-    assert c.integrator == "moreau_jean" and c.cd_impulse.shape == b.cd_impulse.shape
+    ck = tmp_path / "cd.npz"
+
+    def ctrl_c(progress) -> None:  # type: ignore[no-untyped-def]
+        if progress.step == 25:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    first = run(b, 60, callback=ctrl_c, progress_every=5, checkpoint=ck)
+    assert first.status == "interrupted" and b.step == 25
+    c = load_checkpoint(ck)
+    assert c.integrator == "moreau_jean" and c.step == 25 and c.cd_impulse.shape == b.cd_impulse.shape
     run(c, 35)
     for name in ("x", "v", "w", "cd_impulse", "cd_pairs", "fn", "wall_fn", "wall_s"):
         np.testing.assert_array_equal(getattr(a, name), getattr(c, name), err_msg=name)
