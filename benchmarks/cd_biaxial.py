@@ -44,8 +44,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "cd_biaxial.json"
 LMGC90 = HERE.parent.parent.parent / "shared" / "data" / "peers" / "lmgc90_2d_N1000" / "summary.json"

@@ -44,18 +44,18 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import OptionError
 from ..frames import local_basis
+from ..io.fclib import write_fclib
+from ..md.boundaries import to_boundaries
+from ..md.contact_law import P_KN, P_NORMAL
+from ..md.state import WALL_KINDS, MDState
 from ..network import ContactNetwork, PeriodicCell
 from .stepping import StepResult, cd_step
-
-if TYPE_CHECKING:
-    from ..md.state import MDState
 
 __all__ = ["moreau_jean_step", "init_moreau_jean", "cd_time_step", "step_network", "CD_STEPS_PER_INERTIAL_TIME"]
 
@@ -113,9 +113,6 @@ def step_network(state: MDState) -> ContactNetwork:
     (:func:`~contactopt.md.boundaries.to_boundaries`) moving at their current
     speed; a loaded wall's drag enters implicitly (module docstring).
     """
-    from ..md.boundaries import to_boundaries
-    from ..md.state import WALL_KINDS
-
     bounds = to_boundaries(state)
     h = state.dt
     for k in range(state.n_walls):
@@ -136,8 +133,6 @@ def step_network(state: MDState) -> ContactNetwork:
 def _equivalent_overlap(params: NDArray[np.float64], fn: NDArray[np.float64],
                         r_eff: NDArray[np.float64]) -> NDArray[np.float64]:
     """The overlap at which the MD normal law of ``params`` carries ``fn`` (zero where ``fn <= 0``)."""
-    from ..md.contact_law import P_KN, P_NORMAL
-
     f = np.maximum(fn, 0.0)
     if params[P_NORMAL] == 0:
         return f / params[P_KN]
@@ -176,8 +171,6 @@ def moreau_jean_step(state: MDState) -> StepResult:
     state.cd_last = res
     dump = state.meta.get("cd_dump")
     if dump and (state.step + 1) % int(dump.get("every", 1)) == 0 and res.result is not None:
-        from ..io.fclib import write_fclib
-
         path = os.path.join(dump["dir"], f"step_{state.step + 1:08d}.hdf5")
         os.makedirs(dump["dir"], exist_ok=True)
         write_fclib(res.problem, path, form=dump.get("form", "global"))
