@@ -90,9 +90,8 @@ parameters gets the suffix ``.result``), then ``seconds`` and ``worker``;
 with an ``analyse`` stage also ``pooled.csv`` (per group: tasks, contacts,
 beta and alpha of the pooled ``N/<N>`` with bootstrap errors, weak fraction),
 ``pooled.npz`` (the pooled ``N/<N>`` of each group, ``x_K`` with
-``labels``) and the figures ``pooled_distribution.png`` (lin-log) and
-``pooled_distribution_loglog.png`` drawn by
-:func:`contactopt.plotting.plot_distribution`.
+``labels``) and the figure ``pooled_distribution.png`` (lin-log, the tail fit of
+each group) drawn by :func:`contactopt.plotting.plot_distribution`.
 
 A cluster other than the default local one must see the sweep folder at the
 same path (a shared file system) and have contactopt installed: the workers
@@ -714,7 +713,7 @@ class SweepResult:
         The merged table (one row per complete task, in task order).
     files : dict
         Paths written: ``results_csv``, ``results_parquet``, ``pooled_csv``, ``pooled_npz``,
-        ``figures`` (a list), ``failures``.
+        ``figure``, ``failures``.
     seconds : float
         Wall time of the run.
     scheduler : str
@@ -745,8 +744,7 @@ class SweepResult:
             "folder": str(self.folder), "n_tasks": self.n_tasks, "n_skipped": self.n_skipped, "n_run": self.n_run,
             "n_complete": len(self.rows), "recomputed": self.recomputed,
             "failures": [{k: v for k, v in f.items() if k != "traceback"} for f in self.failures],
-            "files": {k: (str(v) if isinstance(v, Path) else [str(x) for x in v] if isinstance(v, list) else v)
-                      for k, v in self.files.items()},
+            "files": {k: str(v) for k, v in self.files.items()},
             "seconds": self.seconds, "scheduler": self.scheduler, "n_workers": self.n_workers,
         }
 
@@ -1062,11 +1060,8 @@ def _pool(folder: Path, cfg: SweepConfig, results: list[dict[str, Any]]) -> dict
     out["pooled_npz"] = folder / "pooled.npz"
     from . import plotting as cp
 
-    figs = []
-    for scale, name in (("linlog", "pooled_distribution.png"), ("loglog", "pooled_distribution_loglog.png")):
-        ax = cp.plot_distribution(samples, scale=scale, fits=fits, title=f"{cfg.name}: pooled P(N/⟨N⟩)")
-        figs.append(cp.save_figure(ax, folder / name))
-    out["figures"] = figs
+    ax = cp.plot_distribution(samples, scale="linlog", fits=fits, title=f"{cfg.name}: pooled P(N/⟨N⟩)")
+    out["figure"] = cp.save_figure(ax, folder / "pooled_distribution.png")
     return out
 
 

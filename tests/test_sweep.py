@@ -24,10 +24,10 @@ UNSTABLE = ("seconds", "worker", "solve.build_time", "solve.solve_time")
 
 
 def tiny(extra_grid: dict[str, list[Any]] | None = None, **sweep: Any) -> dict[str, Any]:
-    """A sweep of tiny Fig. 8 networks: 2 removals x 2 methods x 2 seeds."""
+    """A sweep of tiny Fig. 8 networks (5 x 5 disks): 2 removals x 2 methods x 2 seeds."""
     return {
         "sweep": {"stages": ["library", "solve", "analyse"], "seeds": 2, **sweep},
-        "library": {"network": "fig8_network", "ny": 5},
+        "library": {"network": "fig8_network", "ny": 5, **({} if "nx" in (extra_grid or {}) else {"nx": 5})},
         "solve": {"formulation": "min_norm"},
         "analyse": {"n_boot": 10},
         "grid": {"library": {"removal": [0.05, 0.2], **(extra_grid or {})}, "solve": {"method": ["clarabel", "osqp"]}},
@@ -195,8 +195,10 @@ library.nx = [1, 5]
     assert "(library.nx=1, seed=3): NetworkError: fig8_network: need nx, ny >= 2" in out
     assert (tmp_path / "small" / "results.csv").exists()  # default folder: the config's name beside it
     rc = main(["sweep", str(config), "--serial", "--json", "--out", str(tmp_path / "elsewhere")])
-    rep = json.loads(capsys.readouterr().out)
+    cap = capsys.readouterr()
+    rep = json.loads(cap.out)
     assert rc == 1 and rep["n_complete"] == 1 and rep["failures"][0]["params"] == {"library.nx": 1}
+    assert "sweep" in cap.err and "2/2" in cap.err  # the progress over tasks
 
     config.write_text(config.read_text().replace("n_boot", "nboot"))
     assert main(["sweep", str(config), "--serial"]) == 2
@@ -209,3 +211,19 @@ def test_example_config_parses() -> None:
     example = Path(__file__).resolve().parent.parent / "examples" / "sweep.toml"
     cfg = load_config(example)
     assert cfg.stages[0] == "library" and len(cfg.tasks()) == len(cfg.seeds) * math.prod(map(len, cfg.grid.values()))
+
+
+def test_generate_stage_runs_a_protocol_per_seed(tmp_path: Path) -> None:
+    # a few hundred MD steps of a 20-disk biaxial compression: the stage, not the packing, is tested
+    cfg = {"sweep": {"stages": ["generate"], "seeds": [1, 2]},
+           "generate": {"protocol": "biaxial", "n": 20, "max_compress_steps": 300, "max_relax_steps": 10,
+                        "kernel": "numpy"},
+           "grid": {"generate": {"mu_pp": [0.1, 0.4]}}}
+    res = run_sweep(cfg, out=tmp_path, scheduler="serial")
+    assert res.ok and len(res.rows) == 4
+    for row in res.rows:
+        assert row["generate.status"] == "max_steps" and row["generate.n_particles"] == 20
+        assert row["generate.steps"] >= 300
+    bad = {**cfg, "generate": {**cfg["generate"], "radius": 1.0}}
+    with pytest.raises(OptionError, match="generate.radius: not a field of protocol 'biaxial' nor a generate option"):
+        load_config(bad)

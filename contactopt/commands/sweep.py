@@ -13,7 +13,7 @@ a line every few seconds; ``--no-progress`` hides it).
 
 Written into OUT (default ``sweep.out`` of the config, else the config's name
 next to it): ``results.csv`` (``results.parquet`` with pyarrow), one row per
-task; ``pooled.csv``, ``pooled.npz`` and ``pooled_distribution*.png`` with an
+task; ``pooled.csv``, ``pooled.npz`` and ``pooled_distribution.png`` with an
 ``analyse`` stage; ``failures.json``; ``tasks.json`` (every task's parameters
 by hash).
 
@@ -71,7 +71,7 @@ def format_summary(s: dict[str, Any]) -> str:
     lines.append(f"results: {files['results_csv']}" + (f", {files['results_parquet']}"
                                                        if "results_parquet" in files else ""))
     if "pooled_csv" in files:
-        lines.append(f"pooled: {files['pooled_csv']}, {files['pooled_npz']}, " + ", ".join(files["figures"]))
+        lines.append(f"pooled: {files['pooled_csv']}, {files['pooled_npz']}, {files['figure']}")
     return "\n".join(lines)
 
 
