@@ -88,7 +88,9 @@ the columns ``hash``, ``seed``, the parameters as ``stage.key``, the figures
 as ``stage.key`` (a figure of the ``python`` stage whose name is also one of its
 parameters gets the suffix ``.result``), then ``seconds`` and ``worker``;
 with an ``analyse`` stage also ``pooled.csv`` (per group: tasks, contacts,
-beta and alpha of the pooled ``N/<N>`` with bootstrap errors, weak fraction),
+beta and alpha of the pooled ``N/<N>`` with bootstrap errors, weak fraction;
+tasks whose ``solve`` status is not ``solved``, e.g. infeasible ones whose forces
+are a certificate, are counted in ``n_unsolved`` and left out),
 ``pooled.npz`` (the pooled ``N/<N>`` of each group, ``x_K`` with
 ``labels``) and the figure ``pooled_distribution.png`` (lin-log, the tail fit of
 each group) drawn by :func:`contactopt.plotting.plot_distribution`.
@@ -413,7 +415,8 @@ def _check_task(task: dict[str, Any], source: str, grid: Mapping[str, Any]) -> N
                     raise bad(k, f"not an argument of {p['network']}; expected one of {', '.join(sig)}")
         elif stage == "read":
             path = p.get("path")
-            if not (isinstance(path, str) or (isinstance(path, list) and path and all(isinstance(q, str) for q in path))):
+            paths: list[Any] = [path] if isinstance(path, str) else path if isinstance(path, list) and path else [None]
+            if not all(isinstance(q, str) for q in paths):
                 raise bad("path", f"expected a file or folder name, or a list of them, got {path!r}")
         elif stage == "solve":
             for k in p:
@@ -897,7 +900,7 @@ def _execute(todo: list[dict[str, Any]], folder: Path, save: bool, scheduler: An
                 bar.update(rec["ok"])
             return records, "serial", 1
         if not todo:
-            return records, "serial" if scheduler is None else str(scheduler), 0
+            return records, "local" if scheduler is None else str(scheduler), 0
         from distributed import Client, LocalCluster, as_completed
 
         cluster = client = None
@@ -905,7 +908,7 @@ def _execute(todo: list[dict[str, Any]], folder: Path, save: bool, scheduler: An
         if scheduler is None:
             workers = n_workers or os.cpu_count() or 1
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                                   silence_logs=logging.ERROR)
+                                   silence_logs=logging.CRITICAL)  # failures are reported by the sweep
             client = Client(cluster)
             label = "local"
         elif isinstance(scheduler, Client):
@@ -1034,11 +1037,19 @@ def _pool(folder: Path, cfg: SweepConfig, results: list[dict[str, Any]]) -> dict
             continue
         key = {g: _grid_params(res["task"], {g: None})[g] for g in cfg.group_by}
         label = _label(key)
-        grp = groups.setdefault(label, {"params": key, "x": [], "n_tasks": 0, "analyse": res["task"]["params"]["analyse"]})
+        grp = groups.setdefault(label, {"params": key, "x": [], "n_tasks": 0, "n_unsolved": 0,
+                                        "analyse": res["task"]["params"]["analyse"]})
+        if res["figures"].get("solve", {}).get("status", "solved") != "solved":
+            grp["n_unsolved"] += 1  # e.g. infeasible: its forces are a certificate, not a force network
+            continue
         grp["x"].append(np.asarray(res["x"], dtype=float))
         grp["n_tasks"] += 1
     rows, arrays, fits, samples = [], {}, {}, {}
     for k, (label, grp) in enumerate(groups.items()):
+        if not grp["x"]:
+            rows.append({"group": label, **{k2: _scalar(v) for k2, v in grp["params"].items()}, "n_tasks": 0,
+                         "n_unsolved": grp["n_unsolved"], "n_contacts": 0, "array": ""})
+            continue
         x = np.concatenate(grp["x"])
         n_boot, seed = grp["analyse"].get("n_boot", 200), grp["analyse"].get("boot_seed", 0)
         with warnings.catch_warnings(record=True) as caught:
@@ -1046,8 +1057,9 @@ def _pool(folder: Path, cfg: SweepConfig, results: list[dict[str, Any]]) -> dict
             tail = fit_exponential_tail(x, n_boot=n_boot, seed=seed)
             weak = fit_power_law(x, n_boot=n_boot, seed=seed)
             ws = weak_strong(x, grp["analyse"].get("xi", 1.0))
-        rows.append({"group": label, **{k2: _scalar(v) for k2, v in grp["params"].items()}, "n_tasks": grp["n_tasks"],
-                     "n_contacts": int(x.size), "beta": tail.params.get("beta", math.nan),
+        rows.append({"group": label, **{k2: _scalar(v) for k2, v in grp["params"].items()},
+                     "n_tasks": grp["n_tasks"], "n_unsolved": grp["n_unsolved"], "n_contacts": int(x.size),
+                     "beta": tail.params.get("beta", math.nan),
                      "beta_err": tail.stderr.get("beta", math.nan), "alpha": weak.params.get("alpha", math.nan),
                      "alpha_err": weak.stderr.get("alpha", math.nan), "weak_fraction": ws.weak_fraction,
                      "weak_pressure_share": ws.pressure_share, "array": f"x_{k}", "warnings": _joined(caught)})
@@ -1058,10 +1070,11 @@ def _pool(folder: Path, cfg: SweepConfig, results: list[dict[str, Any]]) -> dict
     arrays["labels"] = np.array(list(groups), dtype=str)
     atomic_write(folder / "pooled.npz", lambda fh: np.savez(fh, **arrays), binary=True)  # type: ignore[arg-type]
     out["pooled_npz"] = folder / "pooled.npz"
-    from . import plotting as cp
+    if samples:
+        from . import plotting as cp
 
-    ax = cp.plot_distribution(samples, scale="linlog", fits=fits, title=f"{cfg.name}: pooled P(N/⟨N⟩)")
-    out["figure"] = cp.save_figure(ax, folder / "pooled_distribution.png")
+        ax = cp.plot_distribution(samples, scale="linlog", fits=fits, title=f"{cfg.name}: pooled P(N/⟨N⟩)")
+        out["figure"] = cp.save_figure(ax, folder / "pooled_distribution.png")
     return out
 
 

@@ -227,3 +227,35 @@ def test_generate_stage_runs_a_protocol_per_seed(tmp_path: Path) -> None:
     bad = {**cfg, "generate": {**cfg["generate"], "radius": 1.0}}
     with pytest.raises(OptionError, match="generate.radius: not a field of protocol 'biaxial' nor a generate option"):
         load_config(bad)
+
+
+def test_read_stage_paths_relative_to_the_config_and_parquet(tmp_path: Path) -> None:
+    import contactopt as co
+    from contactopt.library import fig8_network
+
+    for s in (0, 1):
+        co.write(fig8_network(nx=5, ny=5, removal=0.1, seed=s), tmp_path / f"net{s}.npz")
+    config = tmp_path / "read.toml"
+    config.write_text('[sweep]\nstages = ["read", "solve", "analyse"]\n\n[analyse]\nn_boot = 0\n\n'
+                      '[grid]\nread.path = ["net0.npz", "net1.npz"]\n')
+    res = run_sweep(config, scheduler="serial")
+    assert res.ok and res.folder == tmp_path.resolve() / "read"
+    assert [r["read.path"] for r in res.rows] == [str(tmp_path.resolve() / f"net{s}.npz") for s in (0, 1)]
+    assert res.rows[0]["analyse.beta"] != res.rows[1]["analyse.beta"]
+    pq = pytest.importorskip("pyarrow.parquet")
+    table = pq.read_table(res.files["results_parquet"]).to_pylist()
+    assert [r["hash"] for r in table] == [r["hash"] for r in res.rows]
+    assert [r["analyse.beta"] for r in table] == [r["analyse.beta"] for r in res.rows]
+
+
+def test_pooling_leaves_out_unsolved_tasks(tmp_path: Path) -> None:
+    # with 30 % of its contacts removed, this Fig. 8 network of seed 0 has no static solution (seed 2 has):
+    # the forces of an infeasible solve are the NNLS certificate, not a force network
+    cfg = {"sweep": {"stages": ["library", "solve", "analyse"], "seeds": [0, 2]},
+           "library": {"network": "fig8_network", "nx": 5, "ny": 5, "removal": 0.3},
+           "solve": {"formulation": "min_norm"}, "analyse": {"n_boot": 0}}
+    res = run_sweep(cfg, out=tmp_path, scheduler="serial")
+    assert res.ok and [r["solve.status"] for r in res.rows] == ["infeasible", "solved"]
+    (row,) = read_table(tmp_path / "pooled.csv")
+    assert row["n_tasks"] == "1" and row["n_unsolved"] == "1"
+    assert int(row["n_contacts"]) == res.rows[1]["analyse.n_used"]

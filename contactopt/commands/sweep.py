@@ -58,8 +58,9 @@ def _params(p: dict[str, Any], seed: int) -> str:
 
 def format_summary(s: dict[str, Any]) -> str:
     """The text report of :meth:`contactopt.sweep.SweepResult.summary`."""
-    lines = [f"sweep: {s['n_tasks']} tasks, {s['n_skipped']} already complete, {s['n_run']} run "
-             f"({s['scheduler']}, {s['n_workers']} worker(s)), {s['n_complete']} complete, "
+    where = f" ({s['scheduler']}, {s['n_workers']} worker(s))" if s["n_run"] else ""
+    lines = [f"sweep: {s['n_tasks']} tasks, {s['n_skipped']} already complete, {s['n_run']} run{where}, "
+             f"{s['n_complete']} complete, "
              f"{len(s['failures'])} failed, {s['seconds']:.1f} s"]
     if s["recomputed"]:
         lines.append(f"recomputed {len(s['recomputed'])} incomplete or corrupt result(s):")
@@ -71,7 +72,8 @@ def format_summary(s: dict[str, Any]) -> str:
     lines.append(f"results: {files['results_csv']}" + (f", {files['results_parquet']}"
                                                        if "results_parquet" in files else ""))
     if "pooled_csv" in files:
-        lines.append(f"pooled: {files['pooled_csv']}, {files['pooled_npz']}, {files['figure']}")
+        lines.append(", ".join(["pooled: " + files["pooled_csv"], files["pooled_npz"]]
+                               + ([files["figure"]] if "figure" in files else [])))
     return "\n".join(lines)
 
 
