@@ -44,6 +44,7 @@ from .io.fclib import read_fclib, write_fclib
 from .io.graph import from_networkx, to_networkx
 from .network import ContactNetwork, PeriodicCell
 from .static import Mechanism, StaticProblem, StaticResult, Status, solve_static
+from .static.backbone import Backbone, backbone
 from .static.bounds import ForceBounds, force_bounds
 from .static.ensemble import Ensemble, sample_forces
 from .static.nullspace import SelfStress, self_stress
@@ -83,7 +84,7 @@ __all__ = [
     # static forces
     "solve_contact", "ContactResult", "ContactProblem", "cd_step",
     "solve_static", "StaticProblem", "StaticResult", "Status", "Mechanism", "force_bounds", "ForceBounds",
-    "sample_forces", "Ensemble", "self_stress", "SelfStress",
+    "sample_forces", "Ensemble", "self_stress", "SelfStress", "backbone", "Backbone",
     # files
     "read", "write", "read_fclib", "write_fclib", "to_networkx", "from_networkx", "static_imbalance", "nearest_admissible",
     # statistics

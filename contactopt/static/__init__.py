@@ -4,6 +4,7 @@ See :func:`contactopt.static.solve.solve_static` for the formulations, methods
 and the meaning of ``tol``.
 """
 
+from .backbone import Backbone, backbone, particle_subnetwork
 from .certify import check_certificate, find_mechanism
 from .problem import StaticProblem
 from .result import Mechanism, RawSolution, StaticResult, Status
@@ -21,4 +22,7 @@ __all__ = [
     "default_method",
     "check_certificate",
     "find_mechanism",
+    "backbone",
+    "Backbone",
+    "particle_subnetwork",
 ]
