@@ -50,6 +50,7 @@ __all__ = [
     "plot_distribution",
     "plot_shear_contribution",
     "plot_fabric_rose",
+    "plot_backbone",
     "save_figure",
     "new_axes",
 ]
@@ -503,4 +504,92 @@ def plot_fabric_rose(
     ax.set_title(title if title is not None else
                  f"contact orientations in the {names[a]}{names[b]} plane\n(radius: angular density / its mean)",
                  fontsize=10, pad=14)
+    return ax
+
+
+# ------------------------------------------------------------ backbone
+REASON_COLOURS = {"isolated": "tab:gray", "too_few_contacts": "tab:blue", "needs_tension": "tab:orange",
+                  "friction_saturated": "tab:red", "collective": "tab:purple"}
+"""Colour of each removal reason (:data:`contactopt.static.backbone.REASONS`) in :func:`plot_backbone`."""
+
+
+def plot_backbone(
+    backbone: Any,
+    ax: Axes | None = None,
+    width: float = 0.5,
+    axis: int = 1,
+    centre: float | None = None,
+    thickness: float | None = None,
+    title: str | None = None,
+) -> Axes:
+    """Force chains of a backbone with the removed particles marked by reason.
+
+    2D: :func:`plot_force_chains` of the backbone's forces (zero on the removed
+    contacts) with every removed particle filled in the colour of its reason
+    (:data:`REASON_COLOURS`) and a key of the reasons beside the force key. 3D:
+    the same on :func:`plot_force_layer`'s thin layer (``axis``, ``centre``,
+    ``thickness`` as there), removed particles of the layer as coloured dots.
+
+    Parameters
+    ----------
+    backbone : contactopt.Backbone
+        The result of :func:`contactopt.backbone`.
+    ax : Axes, optional
+    width : float
+        Thickness of the largest force, in mean particle diameters.
+    axis, centre, thickness
+        3D only: the layer (see :func:`plot_force_layer`).
+    title : str, optional
+    """
+    net = backbone.network
+    ax = new_axes() if ax is None else ax
+    r = backbone.forces
+    carrying = bool(np.any(r[:, 0] > 0))
+    shown = net.with_forces(r)
+    n_rm = int(backbone.removed.size)
+    head = title if title is not None else (
+        f"backbone: {backbone.n_kept} of {net.n_particles} particles kept, {n_rm} removed (coloured)")
+    if net.dim == 2:
+        if carrying:
+            plot_force_chains(shown, ax=ax, width=width, title=head)
+        else:
+            _finish_map(ax, net.positions, net.radii, np.zeros((0, 2)))
+            ax.set_title(head, fontsize=10)
+        key = ax.get_legend()
+        ax.add_collection(EllipseCollection(
+            2 * net.radii, 2 * net.radii, np.zeros(net.n_particles), units="xy", offsets=net.positions,
+            offset_transform=ax.transData, facecolors="none", edgecolors="0.7", linewidths=0.4))
+        rm = backbone.removed
+        if rm.size:
+            cols = [REASON_COLOURS.get(backbone.reasons.get(int(p), ""), "k") for p in rm]
+            ax.add_collection(EllipseCollection(
+                2 * net.radii[rm], 2 * net.radii[rm], np.zeros(rm.size), units="xy", offsets=net.positions[rm],
+                offset_transform=ax.transData, facecolors=cols, edgecolors="none", alpha=0.55))
+    else:
+        if carrying:
+            plot_force_layer(shown, axis=axis, centre=centre, thickness=thickness, ax=ax, width=width, title=head)
+        else:
+            ax.set_title(head, fontsize=10)
+        key = ax.get_legend()
+        u, v = (k for k in range(3) if k != axis)
+        depth = net.positions[:, axis]
+        c = float(np.median(depth)) if centre is None else float(centre)
+        t = 6.0 * float(net.radii.mean()) if thickness is None else float(thickness)
+        rm = backbone.removed[np.abs(depth[backbone.removed] - c) <= 0.5 * t]
+        if not carrying:
+            inside = np.abs(depth - c) <= 0.5 * t
+            _finish_map(ax, net.positions[inside][:, [u, v]], net.radii[inside], np.zeros((0, 2)))
+        if rm.size:
+            cols = [REASON_COLOURS.get(backbone.reasons.get(int(p), ""), "k") for p in rm]
+            ax.scatter(net.positions[rm, u], net.positions[rm, v], s=30.0, c=cols, zorder=4, alpha=0.8,
+                       linewidths=0)
+    present = [k for k in REASON_COLOURS if k in set(backbone.reasons.values())]
+    if present:
+        if key is not None:
+            ax.add_artist(key)
+        counts = backbone.reason_counts()
+        handles = [Line2D([], [], ls="none", marker="o", ms=7, color=REASON_COLOURS[k], alpha=0.7,
+                          label=f"{k.replace('_', ' ')} ({counts[k]})") for k in present]
+        ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(1.02, 0.0), fontsize=8, borderaxespad=0.0,
+                  title="removed: reason", title_fontsize=8)
     return ax

@@ -169,3 +169,23 @@ def test_bad_input_messages():
         backbone(net, cell_stress="free")
     with pytest.raises(OptionError, match="friction=True"):
         backbone(net, friction=True)
+
+
+def test_liggghts_pile_dumped_while_settling():
+    # tests/data/liggghts_settling_3d: 250 spheres poured into a box under gravity, dumped at step
+    # 70 000 of the settling (README there); the frictional problem is infeasible with a mechanism of
+    # 93 particles, yet 245 of them form a static backbone (the exact program's optimum, docs/backbone.md)
+    net = co.read(DATA / "liggghts_settling_3d")
+    res = co.solve_static(net, "feasibility")
+    assert res.status is Status.INFEASIBLE and res.mechanism.moving_particles.size == 93
+    bb = backbone(net, refine=False)
+    assert bb.status is Status.SOLVED and bb.n_kept == 245 and bb.kept_contacts.sum() == 567
+    assert sorted(net.ids[bb.removed].tolist()) == [123, 128, 134, 175, 194]
+    assert set(bb.reasons.values()) == {"too_few_contacts"}
+    assert bb.result.success and bb.result.equilibrium_residual() <= 1e-6
+    assert 0.002 < bb.load_share() < 0.003
+    st = bb.statistics()
+    assert st["with"]["n"] == 576 and st["without"]["n"] <= 567
+    # the particles the file's own forces leave most unbalanced are among those removed
+    worst = [name for name, _ in net.meta["static_imbalance"]["worst"][:3]]
+    assert all(f"(id {i})" in " ".join(worst) for i in (128, 134, 123))

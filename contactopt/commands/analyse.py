@@ -75,6 +75,13 @@ JSON keys
 ``shear_contribution``
     ``q_over_p``, ``at_xi`` (:meth:`ShearCurve.at`), ``message``, and
     ``curve`` (``xi``, ``p_below``, ``q_below``, ``fabric_below``, ``n_below``).
+``backbone``
+    With ``--backbone``: :meth:`contactopt.Backbone.summary` of the
+    load-bearing backbone (:func:`contactopt.backbone`, friction as above;
+    null otherwise). Its ``statistics`` give P(N/<N>) and the weak fraction
+    with the removed part (the file's forces) and without it (the backbone's
+    solved forces); ``--figures`` then also writes ``backbone.png``, the
+    force picture with the removed particles marked.
 ``figures``
     Paths written (empty without ``--figures``).
 """
@@ -139,6 +146,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--x-min", type=float, default=X_MIN, help=f"lower end of the fit ranges (default {X_MIN:g})")
     p.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples per fit (default 200)")
     p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--backbone", action="store_true",
+                   help="also find the load-bearing backbone (contactopt solve --backbone) and report it")
     p.add_argument("--volume", default="auto",
                    help="stress volume: auto, cell, cylinder, box, hull or a number (default auto)")
 
@@ -354,6 +363,19 @@ def format_report(rep: dict[str, Any]) -> str:
     row("q(xi)/p at xi, total q/p", f"{num(sc['at_xi']['q_below'], '.4f')}, {num(sc['q_over_p'], '.4f')}")
     if sc["message"]:
         row("  note", sc["message"])
+    if rep.get("backbone"):
+        bb = rep["backbone"]
+        L.append(f"backbone ({bb['method']}, {bb['status']})")
+        row("particles kept / removed", f"{bb['n_kept']} / {bb['n_removed']} of {bb['n_particles']}")
+        row("contacts kept / removed", f"{bb['n_contacts_kept']} / {bb['n_contacts_removed']}")
+        row("reasons", ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in bb["reason_counts"].items() if v)
+            or "none")
+        row("share of sum N on removed contacts", num(bb["load_share_removed"], ".4f"))
+        for key in ("with", "without"):
+            st = bb["statistics"].get(key)
+            if st:
+                row(f"weak fraction {key} the removed part", f"{num(st['weak_fraction'], '.3f')} "
+                    f"({st['n']} contacts, <N> = {num(st['mean_force'])} {fu})")
     if rep.get("figures"):
         L.append("figures")
         L.extend(f"  {p}" for p in rep["figures"])
@@ -388,7 +410,18 @@ def run(args: argparse.Namespace) -> int:
                               x_min=args.x_min, n_boot=args.n_boot, seed=args.seed, volume=_volume(args.volume),
                               friction=friction)
     rep = {"file": name, "friction": fric, "detected": bool(args.detect), "solve": solved, **rep}
+    bb = None
+    if args.backbone:
+        from ..static.backbone import backbone
+
+        bb = backbone(net, friction=friction)
+        rep["backbone"] = bb.summary()
     rep["figures"] = write_figures(net, rep, args.figures, args.figure_format) if args.figures else []
+    if bb is not None and args.figures:
+        from .. import plotting as cp
+
+        rep["figures"].append(str(cp.save_figure(cp.plot_backbone(bb), Path(args.figures) /
+                                                 f"backbone.{args.figure_format}")))
     if args.json:
         json.dump(_clean(rep), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write("\n")

@@ -38,6 +38,20 @@ bounds done so far), ``n_unbounded``, ``mean_width`` over bounded contacts and
 ``max_width``, in the force unit; or ``{"unavailable": why}``), ``out`` (the
 written path or null).
 
+``--backbone`` also finds the load-bearing backbone
+(:func:`contactopt.backbone`, method ``--backbone-method``, default
+``slack``): the largest set of particles with a static solution, printed
+with the counts kept and removed, the removed particles' reasons and ids, the
+share of the input forces' sum N on the removed contacts, and P(N/<N>)'s
+weak fraction with and without them; ``--backbone-out FILE`` writes the
+backbone network with its forces, ``--backbone-figure FILE`` the force picture
+with the removed particles marked. JSON key ``backbone``:
+:meth:`Backbone.summary` (``method``, ``status``, ``message``, ``n_kept``,
+``n_removed``, ``n_contacts_kept``, ``n_contacts_removed``, ``removed``,
+``removed_ids``, ``reasons``, ``reason_counts``, ``load_share_removed``,
+``upper_bound``, ``time``, ``result``, ``statistics``, ``info``), plus
+``out`` and ``figure``.
+
 ``--progress`` prints the iteration and residual to stderr every 2 s while an
 iterating method (transfer) runs; Ctrl-C then stops it after the current sweep
 (status ``stopped``: the iterate is reported, and written with ``--out``); a
@@ -99,6 +113,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="skip the indeterminacy report (rank of H, h, k, rattlers)")
     p.add_argument("--json", action="store_true", help="print one JSON object (keys in the module docs)")
     p.add_argument("--out", default=None, help="write the network with the computed forces here")
+    p.add_argument("--backbone", action="store_true",
+                   help="also find the load-bearing backbone: the largest sub-network with a static solution, "
+                        "and why each removed particle is removed")
+    p.add_argument("--backbone-method", default="slack", help="slack (default), peel or milp")
+    p.add_argument("--backbone-out", default=None, help="write the backbone network with its forces here")
+    p.add_argument("--backbone-figure", default=None,
+                   help="write the force picture with the removed particles marked here (.png or .pdf)")
     p.add_argument("--progress", action="store_true",
                    help="a line on stderr every 2 s while an iterating method or --bounds runs; Ctrl-C then stops "
                         "the method after the current sweep and reports the iterate (twice: abort)")
@@ -148,6 +169,51 @@ def _bounds_summary(bounds: ForceBounds) -> dict[str, Any]:
             "interrupted": bool(rep.interrupted),
             "mean_width": float(width.mean()) if width.size else None,
             "max_width": float(width.max()) if width.size else None}
+
+
+def _backbone_report(net: Any, friction: bool, args: argparse.Namespace, text: bool) -> dict[str, Any]:
+    """``--backbone``: find it, print it, write its network and figure; the JSON ``backbone`` object."""
+    from .. import io as cio
+    from ..static.backbone import backbone
+
+    bb = backbone(net, friction=friction, method=args.backbone_method, tol=args.tol)
+    rep = bb.summary()
+    rep["out"] = rep["figure"] = None
+    if text:
+        print(backbone_text(bb), flush=True)
+    if args.backbone_out and bb.result is not None:
+        cio.write(bb.subnetwork, args.backbone_out)
+        rep["out"] = args.backbone_out
+        if text:
+            print(f"  backbone written to {args.backbone_out}")
+    if args.backbone_figure:
+        from .. import plotting as cp
+
+        ax = cp.plot_backbone(bb)
+        rep["figure"] = str(cp.save_figure(ax, args.backbone_figure))
+        if text:
+            print(f"  backbone figure written to {rep['figure']}")
+    return rep
+
+
+def backbone_text(bb: Any, limit: int = 20) -> str:
+    """The lines ``--backbone`` prints: the counts, the reasons, the removed ids, statistics with and without."""
+    lines = [f"  {bb}"]
+    ids = bb.network.ids
+    by: dict[str, list[int]] = {}
+    for p, why in bb.reasons.items():
+        by.setdefault(why, []).append(int(ids[p]))
+    for why, got in by.items():
+        more = f" ... (+{len(got) - limit})" if len(got) > limit else ""
+        lines.append(f"    {why.replace('_', ' ')}: {len(got)} (ids {', '.join(map(str, got[:limit]))}{more})")
+    st = bb.statistics()
+    for key in ("with", "without"):
+        if key in st:
+            lines.append(f"    P(N/<N>) {key} the removed part: {st[key]['n']} contacts, <N> = "
+                         f"{num(st[key]['mean_force'])} {bb.network.force_unit}, weak fraction "
+                         f"{num(st[key]['weak_fraction'], '.3f')}, weak share of sum N "
+                         f"{num(st[key]['pressure_share'], '.3f')}")
+    return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -219,6 +285,8 @@ def run(args: argparse.Namespace) -> int:
                   f"  force bounds{' (interrupted)' if b['interrupted'] else ''}: {b['n_computed']} of "
                   f"{b['n_contacts']} contacts, {b['n_unbounded']} unbounded above; mean width "
                   f"{num(b['mean_width'])} {fu}, max {num(b['max_width'])} {fu}")
+    if args.backbone or args.backbone_out or args.backbone_figure:
+        out["backbone"] = _backbone_report(net, friction, args, text)
     if args.json:
         json.dump(out, sys.stdout, indent=2, default=float)
         sys.stdout.write("\n")

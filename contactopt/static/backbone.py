@@ -580,14 +580,23 @@ def _feasible(res: StaticResult | None) -> bool:
 
 
 # --------------------------------------------------------------------- methods
-def _slack_method(full: _Full, friction: bool, cell_stress: str, tol: float, drop_tol: float, reweight: int,
-                  info: dict[str, Any]) -> tuple[NDArray[np.bool_], NDArray[np.int64], float]:
+def _neighbours(full: _Full, ps: NDArray[np.int64], keep: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """Kept particles that share a contact with one of ``ps``."""
+    e0, e1 = full.ends[:, 0], full.ends[:, 1]
+    touch = np.isin(e0, ps) | np.isin(e1, ps)
+    nb = np.concatenate([e0[touch], e1[touch]])
+    nb = np.unique(nb[nb >= 0])
+    return nb[keep[nb]]
+
+
+def _slack_method(full: _Full, friction: bool, cell_stress: str, tol: float, drop_tol: float, lookahead: int,
+                  reweight: int, info: dict[str, Any]) -> tuple[NDArray[np.bool_], NDArray[np.int64], float]:
     n_p = full.net.n_particles
     keep = np.ones(n_p, dtype=bool)
     rounds = np.zeros(n_p, dtype=np.int64)
     rmax = 0.0
     solves = 0
-    for rnd in range(1, _MAX_ROUNDS + 1):
+    for rnd in range(1, n_p + 2):
         w = None
         sol = None
         for _ in range(1 + max(reweight, 0)):
@@ -603,6 +612,24 @@ def _slack_method(full: _Full, friction: bool, cell_stress: str, tol: float, dro
         if rnd == 1:
             rmax = float(np.max(sol.r.reshape(-1, full.m)[:, 0], initial=0.0))
         drop = keep & (sol.slack > drop_tol * sol.nbar)
+        n_bad = int(drop.sum())
+        if 0 < n_bad <= lookahead:
+            # look ahead (Chinneck's MaxFS rule): of the unbalanced particles and their neighbours,
+            # remove the one whose removal leaves the least total slack
+            bad = np.flatnonzero(drop)
+            cand = np.unique(np.concatenate([bad, _neighbours(full, bad, keep)]))
+            cand = cand[np.argsort(-sol.slack[cand], kind="stable")][: max(lookahead, n_bad)]
+            best, best_score = int(bad[np.argmax(sol.slack[bad])]), np.inf
+            for c in cand:
+                trial = keep.copy()
+                trial[c] = False
+                tsol = _slack_program(full, trial, trial)
+                solves += 1
+                score = float(tsol.slack.sum()) / tsol.nbar if tsol.ok else np.inf
+                if score < best_score - 1e-9:
+                    best, best_score = int(c), score
+            drop = np.zeros(n_p, dtype=bool)
+            drop[best] = True
         if not drop.any():
             res, _ = _verify(full, keep, friction, cell_stress, tol)
             solves += 1
@@ -762,27 +789,34 @@ def _milp_method(full: _Full, force_cap: float, time_limit: float | None, pyrami
 
 
 def _refine(full: _Full, keep: NDArray[np.bool_], friction: bool, cell_stress: str, tol: float,
-            info: dict[str, Any]) -> NDArray[np.bool_]:
-    """Try removed particles back (zero diagnostic slack first); keep each one the sub-network verifies with."""
+            info: dict[str, Any], max_passes: int = 10) -> NDArray[np.bool_]:
+    """Try removed particles back (least diagnostic slack first), in passes until none is added; each is
+    kept when the sub-network with it still verifies."""
     keep = keep.copy()
-    removed = np.flatnonzero(~keep)
-    if not removed.size:
-        return keep
-    diag = _slack_program(full, np.ones_like(keep), ~keep, load_contacts=_load_contacts(full, keep))
-    order = removed[np.argsort(diag.slack[removed], kind="stable")] if diag.ok else removed
-    tries = added = 0
-    for p in order:
-        trial = keep.copy()
-        trial[p] = True
-        if _drop_isolated(full, trial)[p]:
-            continue
-        res, _ = _verify(full, trial, friction, cell_stress, tol)
-        tries += 1
-        if _feasible(res):
-            keep = trial
-            added += 1
+    tries = added = passes = 0
+    for passes in range(1, max_passes + 1):
+        removed = np.flatnonzero(~keep)
+        if not removed.size:
+            break
+        diag = _slack_program(full, np.ones_like(keep), ~keep, load_contacts=_load_contacts(full, keep))
+        order = removed[np.argsort(diag.slack[removed], kind="stable")] if diag.ok else removed
+        gained = 0
+        for p in order:
+            trial = keep.copy()
+            trial[p] = True
+            if _drop_isolated(full, trial)[p]:
+                continue
+            res, _ = _verify(full, trial, friction, cell_stress, tol)
+            tries += 1
+            if _feasible(res):
+                keep = trial
+                gained += 1
+        added += gained
+        if not gained:
+            break
     info["refine_tries"] = tries
     info["refine_added"] = added
+    info["refine_passes"] = passes
     return keep
 
 
@@ -870,6 +904,7 @@ def backbone(
     cell_stress: str | None = None,
     refine: bool = True,
     drop_tol: float = 1e-4,
+    lookahead: int = 0,
     reweight: int = 1,
     force_cap: float | None = None,
     time_limit: float | None = None,
@@ -897,7 +932,14 @@ def backbone(
     refine : bool
         Heuristics: try removed particles back after the fixed point.
     drop_tol : float
-        Slack method: a particle is dropped when ``||s_p|| > drop_tol <N>``.
+        Slack method: a particle is unbalanced when ``||s_p|| > drop_tol <N>``.
+    lookahead : int
+        Slack method: when at most this many particles are unbalanced, each of
+        them and of their neighbours (up to ``lookahead`` candidates, largest
+        slack first) is tried out and the one whose removal leaves the least
+        total slack goes; more, and they all go. 0 (default): always all (on
+        the settling LIGGGHTS pile the look-ahead did not stop the cascade
+        and cost a slack program per candidate; docs/backbone.md).
     reweight : int
         Slack method: reweighted solves per round.
     force_cap : float, optional
@@ -979,7 +1021,7 @@ def backbone(
         if found is None:
             status, message = Status.INFEASIBLE, f"milp found no feasible set: {info['milp_message']}"
     elif method == "slack":
-        keep, rounds, _ = _slack_method(full, fr, cell_stress, tol, drop_tol, reweight, info)
+        keep, rounds, _ = _slack_method(full, fr, cell_stress, tol, drop_tol, lookahead, reweight, info)
     else:
         keep, rounds = _peel_method(full, fr, cell_stress, tol, info)
     if method != "milp" and refine and status is Status.SOLVED:
