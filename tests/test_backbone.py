@@ -189,3 +189,36 @@ def test_liggghts_pile_dumped_while_settling():
     # the particles the file's own forces leave most unbalanced are among those removed
     worst = [name for name, _ in net.meta["static_imbalance"]["worst"][:3]]
     assert all(f"(id {i})" in " ".join(worst) for i in (128, 134, 123))
+
+
+def test_loaded_wall_that_nothing_can_carry_has_no_backbone():
+    # frictionless, the top load of library.hole_in_load_path cannot reach the floor, and the loaded
+    # wall is never relaxed: no set of particles is static
+    net = library.hole_in_load_path()
+    for method in METHODS:
+        bb = backbone(net, friction=False, method=method)
+        assert bb.status is Status.INFEASIBLE and bb.n_kept == 0, method
+
+
+def test_cli_solve_and_analyse_backbone(tmp_path, capsys):
+    import json
+
+    from contactopt.cli import main
+
+    fig = tmp_path / "bb.png"
+    out = tmp_path / "bb.npz"
+    assert main(["solve", str(DATA / "lammps_2d_N500"), "--no-friction", "--no-structure", "--backbone",
+                 "--backbone-figure", str(fig), "--backbone-out", str(out), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)["backbone"]
+    assert rep["n_kept"] == 75 and rep["n_removed"] == 425 and rep["n_contacts_kept"] == 0
+    assert rep["figure"] == str(fig) and fig.stat().st_size > 0
+    assert main(["solve", str(DATA / "liggghts_settling_3d"), "--formulation", "feasibility", "--no-structure",
+                 "--backbone", "--backbone-out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "kept 245 of 250 particles" in text and "too few contacts: 5 (ids" in text
+    assert co.read(out).n_particles == 245
+    assert main(["analyse", str(DATA / "lammps_2d_N500"), "--backbone", "--n-boot", "10",
+                 "--figures", str(tmp_path / "figs")]) == 0
+    text = capsys.readouterr().out
+    assert "particles kept / removed" in text and "500 / 0 of 500" in text
+    assert (tmp_path / "figs" / "backbone.png").stat().st_size > 0

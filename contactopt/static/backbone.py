@@ -539,17 +539,20 @@ def _slack_program(full: _Full, keep: NDArray[np.bool_], soft: NDArray[np.bool_]
 
 
 def _verify(full: _Full, keep: NDArray[np.bool_], friction: bool, cell_stress: str, tol: float,
-            formulation: str = "feasibility") -> tuple[StaticResult | None, ContactNetwork]:
+            formulation: str = "feasibility") -> tuple[StaticResult | None, ContactNetwork, bool]:
+    """Solve the kept sub-network (Clarabel): its result (None when there is nothing to solve), the
+    sub-network, and whether it is static."""
     from .solve import solve_static
 
     if not keep.any():
-        return None, _empty(full.net)
+        F = full.load(np.zeros(full.net.n_contacts, dtype=bool))
+        # a loaded wall or a fixed cell stress with no particle left to carry it is not static
+        return None, _empty(full.net), not bool(np.any(F[~full.prow] != 0))
     sub, _ = particle_subnetwork(full.net, keep, cell_stress if full.net.cell is not None else "fixed", full.m)
     if sub.n_contacts == 0 and not _has_load(sub):
-        return None, sub
-    if sub.n_particles == 0 and sub.n_contacts == 0:
-        return None, sub
-    return solve_static(sub, formulation, "clarabel", friction=friction, tol=tol), sub
+        return None, sub, True
+    res = solve_static(sub, formulation, "clarabel", friction=friction, tol=tol)
+    return res, sub, res.status is Status.SOLVED
 
 
 def _empty(network: ContactNetwork) -> ContactNetwork:
@@ -573,10 +576,6 @@ def _has_load(net: ContactNetwork) -> bool:
     from ..assembly import load_vector
 
     return bool(np.any(load_vector(net, False) != 0))
-
-
-def _feasible(res: StaticResult | None) -> bool:
-    return res is None or res.status is Status.SOLVED
 
 
 # --------------------------------------------------------------------- methods
@@ -631,9 +630,9 @@ def _slack_method(full: _Full, friction: bool, cell_stress: str, tol: float, dro
             drop = np.zeros(n_p, dtype=bool)
             drop[best] = True
         if not drop.any():
-            res, _ = _verify(full, keep, friction, cell_stress, tol)
+            _, _, ok = _verify(full, keep, friction, cell_stress, tol)
             solves += 1
-            if _feasible(res):
+            if ok:
                 break
             # slack below drop_tol but not static: drop the worst one
             cand = np.where(keep, sol.slack, -1.0)
@@ -654,10 +653,9 @@ def _peel_method(full: _Full, friction: bool, cell_stress: str, tol: float,
     keep = np.ones(n_p, dtype=bool)
     rounds = np.zeros(n_p, dtype=np.int64)
     for rnd in range(1, _MAX_ROUNDS + 1):
-        res, _ = _verify(full, keep, friction, cell_stress, tol)
-        if _feasible(res):
+        res, _, ok = _verify(full, keep, friction, cell_stress, tol)
+        if ok or res is None:
             break
-        assert res is not None
         where = np.flatnonzero(keep)
         if res.mechanism is not None and res.mechanism.moving_particles.size:
             drop_idx = where[res.mechanism.moving_particles]
@@ -794,7 +792,8 @@ def _refine(full: _Full, keep: NDArray[np.bool_], friction: bool, cell_stress: s
     kept when the sub-network with it still verifies."""
     keep = keep.copy()
     tries = added = passes = 0
-    for passes in range(1, max_passes + 1):
+    for _ in range(max_passes):
+        passes += 1
         removed = np.flatnonzero(~keep)
         if not removed.size:
             break
@@ -806,9 +805,9 @@ def _refine(full: _Full, keep: NDArray[np.bool_], friction: bool, cell_stress: s
             trial[p] = True
             if _drop_isolated(full, trial)[p]:
                 continue
-            res, _ = _verify(full, trial, friction, cell_stress, tol)
+            _, _, ok = _verify(full, trial, friction, cell_stress, tol)
             tries += 1
-            if _feasible(res):
+            if ok:
                 keep = trial
                 gained += 1
         added += gained
@@ -991,8 +990,8 @@ def backbone(
     status, message = Status.SOLVED, ""
     zero_loads = not np.any(network.loads) and not np.any(network.torques)
     if network.cell is not None and cell_stress == "fixed" and zero_loads:
-        res, _ = _verify(full, np.ones(n_p, dtype=bool), fr, cell_stress, tol)
-        if _feasible(res):
+        _, _, ok = _verify(full, np.ones(n_p, dtype=bool), fr, cell_stress, tol)
+        if ok:
             keep, rounds = np.ones(n_p, dtype=bool), np.zeros(n_p, dtype=np.int64)
         else:
             keep, rounds = np.zeros(n_p, dtype=bool), np.ones(n_p, dtype=np.int64)
@@ -1022,6 +1021,15 @@ def backbone(
             status, message = Status.INFEASIBLE, f"milp found no feasible set: {info['milp_message']}"
     elif method == "slack":
         keep, rounds, _ = _slack_method(full, fr, cell_stress, tol, drop_tol, lookahead, reweight, info)
+        if "failed" in info:
+            status = Status.INFEASIBLE
+            message = ("no backbone: the loads of the boundaries (or the cell) cannot be balanced even with "
+                       "slack on every particle" if rounds.max() == 0 else
+                       "no backbone found: once the unbalanced particles are removed, the loads of the boundaries "
+                       "(or the cell) cannot be balanced (the heuristic's verdict, not a proof: method='milp' "
+                       "decides)")
+            rounds[keep] = int(rounds.max()) + 1
+            keep = np.zeros(n_p, dtype=bool)
     else:
         keep, rounds = _peel_method(full, fr, cell_stress, tol, info)
     if method != "milp" and refine and status is Status.SOLVED:
@@ -1031,10 +1039,15 @@ def backbone(
     isolated = _drop_isolated(full, keep)
     keep &= ~isolated
     rounds[isolated] = int(rounds.max()) + 1
-    res, sub = _verify(full, keep, fr, cell_stress, tol, formulation)
-    if status is Status.SOLVED and not _feasible(res):
+    res, sub, ok = _verify(full, keep, fr, cell_stress, tol, formulation)
+    if status is Status.SOLVED and not ok and not keep.any():
+        status = Status.INFEASIBLE
+        message = ("no backbone found: with every particle removed, the loads of the boundaries (or the cell) "
+                   "remain unbalanced" + ("" if method == "milp" else " (method='milp' decides whether a set exists)"))
+    elif status is Status.SOLVED and not ok:
         status = Status.INACCURATE
-        message = f"the backbone does not verify: {res.message if res is not None else ''}"
+        message = (f"the backbone does not verify: {res.message if res is not None else ''}"
+                   + (f"; {info['failed']}" if "failed" in info else ""))
     if res is not None and res.status is Status.SOLVED:
         sub = res.network()
     reasons, missing = _reasons(full, keep, isolated) if keep.any() or status is Status.SOLVED else ({}, {})
