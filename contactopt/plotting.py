@@ -555,6 +555,8 @@ def plot_backbone(
         else:
             _finish_map(ax, net.positions, net.radii, np.zeros((0, 2)))
             ax.set_title(head, fontsize=10)
+            ax.set_xlabel("x (m)")
+            ax.set_ylabel("y (m)")
         key = ax.get_legend()
         ax.add_collection(EllipseCollection(
             2 * net.radii, 2 * net.radii, np.zeros(net.n_particles), units="xy", offsets=net.positions,

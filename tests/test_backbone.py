@@ -186,6 +186,11 @@ def test_liggghts_pile_dumped_while_settling():
     assert 0.002 < bb.load_share() < 0.003
     st = bb.statistics()
     assert st["with"]["n"] == 576 and st["without"]["n"] <= 567
+    from contactopt.plotting import plot_backbone
+
+    ax = plot_backbone(bb)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["too few contacts (5)"] and "245 of 250 particles kept" in ax.get_title()
     # the particles the file's own forces leave most unbalanced are among those removed
     worst = [name for name, _ in net.meta["static_imbalance"]["worst"][:3]]
     assert all(f"(id {i})" in " ".join(worst) for i in (128, 134, 123))
