@@ -252,7 +252,8 @@ class Backbone:
     status : Status
         ``solved`` when the backbone verifies; ``infeasible`` when no
         backbone exists (the cell or boundary rows alone cannot balance);
-        ``inaccurate`` when the last verification failed.
+        ``inaccurate`` when the last verification failed; ``max_iter`` when
+        the exact method found no set within its time limit.
     message : str
     time : float
         Seconds for the whole search (verification and final solve included).
@@ -1017,8 +1018,11 @@ def backbone(
             upper = int(np.floor(bound + 1e-6))
         keep = np.zeros(n_p, dtype=bool) if found is None else found
         rounds = np.where(keep, 0, -1).astype(np.int64)
-        if found is None:
-            status, message = Status.INFEASIBLE, f"milp found no feasible set: {info['milp_message']}"
+        if found is None and info["milp_status"] == 2:
+            status, message = Status.INFEASIBLE, f"no backbone: the mixed-integer program is infeasible ({info['milp_message']})"
+        elif found is None:
+            status = Status.MAX_ITER
+            message = f"milp found no feasible set within its limits: {info['milp_message']}"
     elif method == "slack":
         keep, rounds, _ = _slack_method(full, fr, cell_stress, tol, drop_tol, lookahead, reweight, info)
         if "failed" in info:
@@ -1040,7 +1044,9 @@ def backbone(
     keep &= ~isolated
     rounds[isolated] = int(rounds.max()) + 1
     res, sub, ok = _verify(full, keep, fr, cell_stress, tol, formulation)
-    if status is Status.SOLVED and not ok and not keep.any():
+    if status is Status.MAX_ITER:
+        pass
+    elif status is Status.SOLVED and not ok and not keep.any():
         status = Status.INFEASIBLE
         message = ("no backbone found: with every particle removed, the loads of the boundaries (or the cell) "
                    "remain unbalanced" + ("" if method == "milp" else " (method='milp' decides whether a set exists)"))
