@@ -72,8 +72,15 @@ Methods
     HiGHS's dual bound.
 
 ``refine`` (the two heuristics): after the fixed point, removed particles are
-tried back, those whose slack vanishes in the diagnostic program (below)
-first, each kept when the sub-network with it still verifies.
+tried back one at a time, least slack in the diagnostic program (below)
+first, in passes until a pass adds none; each is kept when the sub-network
+with it still verifies. A particle that had contacts but has none left in the
+backbone is removed (reason ``"isolated"``); one that never had a contact
+stays. The heuristics return verified static sets: lower bounds on the
+optimum.
+
+Loaded boundary DOFs and the cell rows are never relaxed; when no particle
+set can balance them the status is ``infeasible`` and the backbone empty.
 
 Reasons
 -------
@@ -83,6 +90,8 @@ contacts, the slack ``s_p``: ``g_p = H_p r + F_p = -s_p`` is the generalised
 force (force and torque / R) that ``p`` lacks. The reason is the first of
 these tests on ``g_p`` that fails, with only ``p``'s own contacts:
 
+``"isolated"``
+    ``p`` had contacts but none is left in the backbone.
 ``"too_few_contacts"``
     ``-g_p`` is not in the range of ``p``'s contact columns: no forces on
     its contacts, of any sign and with unlimited friction, supply it
