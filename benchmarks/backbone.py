@@ -28,6 +28,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -58,7 +59,7 @@ def _cases(settling: str | None, steps: list[int]) -> list[tuple[str, Callable[[
 
     def lowered(name: str, mu: float) -> Callable[[], Any]:
         def make() -> Any:
-            net = co.read(DATA / name)
+            net: Any = co.read(DATA / name)
             return net.replace(mu=np.full(net.n_contacts, mu))
         return make
 
@@ -79,7 +80,7 @@ def _cases(settling: str | None, steps: list[int]) -> list[tuple[str, Callable[[
         for step in steps:
             files = [d / f"particles.{step}.dump", d / f"contacts.{step}.dump", d / f"walls.{step}.dump",
                      d / "params.json"]
-            cases.append((f"settling step {step}", lambda files=files: co.read(files), None))
+            cases.append((f"settling step {step}", functools.partial(co.read, files), None))
     return cases
 
 

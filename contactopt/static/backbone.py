@@ -1028,7 +1028,9 @@ def backbone(
         keep = np.zeros(n_p, dtype=bool) if found is None else found
         rounds = np.where(keep, 0, -1).astype(np.int64)
         if found is None and info["milp_status"] == 2:
-            status, message = Status.INFEASIBLE, f"no backbone: the mixed-integer program is infeasible ({info['milp_message']})"
+            status = Status.INFEASIBLE
+            message = (f"no backbone with every normal force <= {info['force_cap']:.4g} {network.force_unit} (the force "
+                       f"cap): the mixed-integer program is infeasible ({info['milp_message']})")
         elif found is None:
             status = Status.MAX_ITER
             message = f"milp found no feasible set within its limits: {info['milp_message']}"
