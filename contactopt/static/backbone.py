@@ -604,7 +604,10 @@ def _slack_method(full: _Full, friction: bool, cell_stress: str, tol: float, dro
     keep = np.ones(n_p, dtype=bool)
     rounds = np.zeros(n_p, dtype=np.int64)
     rmax = 0.0
-    solves = 0
+    solves = 1
+    if _verify(full, keep, friction, cell_stress, tol)[2]:  # static as it is: nothing to remove
+        info["slack_solves"], info["rounds"] = solves, 0
+        return keep, rounds, rmax
     for rnd in range(1, n_p + 2):
         w = None
         sol = None
