@@ -411,6 +411,7 @@ def run(args: argparse.Namespace) -> int:
                               friction=friction)
     rep = {"file": name, "friction": fric, "detected": bool(args.detect), "solve": solved, **rep}
     bb = None
+    rep["backbone"] = None
     if args.backbone:
         from ..static.backbone import backbone
 
