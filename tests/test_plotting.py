@@ -78,7 +78,7 @@ def test_distribution_and_shear_and_rose(small, tmp_path):
     assert png_size(save_figure(ax, tmp_path / "q.png", dpi=80)) == (512, 384)
     ax = plot_fabric_rose(small)
     assert ax.name == "polar"
-    assert png_size(save_figure(ax, tmp_path / "rose.png", dpi=50)) == (320, 320)
+    assert png_size(save_figure(ax, tmp_path / "rose.png", dpi=50)) == (320, 340)
     with pytest.raises(ContactoptError, match="ax must be polar"):
         plot_fabric_rose(small, ax=new_axes())
     with pytest.raises(ContactoptError, match="scale must be 'linlog' or 'loglog'"):
@@ -144,15 +144,16 @@ def test_lmgc90_figures_label_forces_per_unit_thickness(tmp_path):
     ax = plot_force_chains(net)
     key = [t.get_text() for t in ax.get_legend().get_texts()]
     smp = force_sample(net)
-    assert key == [f"⟨N⟩ = {smp.mean_force:.3g} N/m", f"max N = {net.normal_forces.max():.3g} N/m"]
-    assert ax.get_title().endswith(" N/m)")
+    assert key == [f"⟨N⟩ = {smp.mean_force:.3g} N/m", "N = 250 N/m", f"max N = {net.normal_forces.max():.3g} N/m"]
+    assert ax.get_title() == f"normal forces: {smp.n} contacts, line width ∝ N"  # values in the key
     # the key's line widths are those of the picture at <N> and at the largest force
     widths = np.asarray(ax.collections[0].get_linewidths())
     handles = ax.get_legend().legend_handles
-    assert handles[1].get_linewidth() == pytest.approx(widths.max())
+    assert handles[2].get_linewidth() == pytest.approx(widths.max())
+    assert handles[1].get_linewidth() == pytest.approx(widths.max() * 250.0 / net.normal_forces.max())
     assert handles[0].get_linewidth() == pytest.approx(widths.max() * smp.mean_force / net.normal_forces.max())
     legend = plot_distribution({"LMGC90": smp}).get_legend().get_texts()[0].get_text()
-    assert legend == f"LMGC90 (n={smp.n}, ⟨N⟩ = {smp.mean_force:.4g} N/m)"
+    assert legend == f"LMGC90 (n = {smp.n}, ⟨N⟩ = {smp.mean_force:.4g} N/m)"
     assert png_size(save_figure(ax, tmp_path / "lmgc90.png", dpi=100)) == (640, 480)
     # a network that says nothing about its unit is in N
     plain = random_network(n=16, seed=1)
@@ -167,4 +168,4 @@ def test_3d_layer_key_in_newton(tmp_path):
     assert net.force_unit == "N"
     ax = plot_force_layer(net)
     key = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert len(key) == 2 and all(k.endswith(" N") for k in key) and key[0].startswith("⟨N⟩ = ")
+    assert len(key) == 3 and all(k.endswith(" N") for k in key) and key[0].startswith("⟨N⟩ = ")

@@ -45,6 +45,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bounds-sample", type=int, default=20, help="contacts whose force range is computed")
 
 
+_LEGEND = {"transfer": "transfer relaxation", "clarabel": "interior point (Clarabel)",
+           "min_norm": "minimum-norm forces"}
+"""Figure legend entries of the runs."""
+
+
 def _row(name: str, res: Any) -> dict[str, Any]:
     return {
         "method": name,
@@ -119,8 +124,9 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
         fs = force_sample(runs[name].network())
         tail = fit_exponential_tail(fs, seed=seed)
         ws = weak_strong(fs)
-        samples[f"{name} ({runs[name].equilibrium_residual():.0e} <N>)"] = fs
-        fits[f"{name} ({runs[name].equilibrium_residual():.0e} <N>)"] = tail
+        # legend entries name the method in words; residuals are in the report's "runs"
+        samples[_LEGEND[name]] = fs
+        fits[_LEGEND[name]] = tail
         stats[name] = {
             "n_force_carrying": fs.n,
             "mean_force": fs.mean_force,
@@ -137,7 +143,7 @@ def run_demo(out: Path, nx: int, ny: int, removal: float, seed: int, bounds_samp
     plotting.plot_force_chains(tr.network(), ax=ax, width=0.7,
                                title=f"Fig. 8 network, {nx} x {ny} disks: transfer relaxation (thickness ~ N)")
     plotting.save_figure(ax, out / "force_chains.png", dpi=150)
-    ax = plotting.plot_distribution(samples, fits=fits, scale="linlog", title="P(N/<N>), Fig. 8 network")
+    ax = plotting.plot_distribution(samples, fits=fits, scale="linlog", title="P(N/⟨N⟩), Fig. 8 network")
     plotting.save_figure(ax, out / "distribution.png")
     cio.write(tr.network(), out / "network.npz")
 
