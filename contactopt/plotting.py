@@ -563,6 +563,26 @@ def _fit_label(fit: FitResult) -> str:
     return f"{_FIT_NAME.get(fit.model, fit.model.replace('_', ' '))}, " + ", ".join(parts)
 
 
+def _clear_legend(ax: Axes, key: Legend, pts: NDArray[np.float64], tries: int = 4) -> None:
+    """Lower a logarithmic y axis until the legend in its lower-left corner covers none of ``pts``
+    (data coordinates), keeping the legend's share of the axes' height."""
+    for _ in range(tries):
+        ax.figure.draw_without_rendering()  # type: ignore[union-attr]  # lays out and places the legend
+        box = key.get_window_extent().transformed(ax.transAxes.inverted())  # in axes fractions
+        x0 = ax.transAxes.transform([(box.x0 - 0.03, 0.0), (box.x1 + 0.03, 0.0)])  # and a bar's cap
+        (xa, _), (xb, _) = ax.transData.inverted().transform(x0)
+        under = pts[(pts[:, 0] >= min(xa, xb)) & (pts[:, 0] <= max(xa, xb)) & (pts[:, 1] > 0)]
+        lo, hi = ax.get_ylim()
+        f = float(box.y1) + 0.02
+        if under.size == 0 or f >= 0.9:
+            return
+        low = float(under[:, 1].min())
+        if np.log(low / lo) / np.log(hi / lo) >= f:
+            return
+        # the legend's top at the fraction f of the height: log(low) = log(lo') + f (log(hi) - log(lo'))
+        ax.set_ylim(np.exp((np.log(0.8 * low) - f * np.log(hi)) / (1.0 - f)), hi)
+
+
 def plot_distribution(
     samples: Mapping[str, ArrayLike | ForceSample] | ArrayLike | ForceSample,
     ax: Axes | None = None,
@@ -625,6 +645,7 @@ def plot_distribution(
     entries: dict[str, list[Any]] = {}  # legend: each sample, then its fits
     xmax, xmin, ymin = 0.0, np.inf, np.inf
     span: dict[str, tuple[float, float]] = {}  # occupied range of each sample's bins
+    drawn: list[NDArray[np.float64]] = []  # lowest drawn point of every bar and curve vertex
     for k, (label, s) in enumerate(data.items()):
         x = s.x if isinstance(s, ForceSample) else np.asarray(s, dtype=float)
         h = histogram(x, bins=bins, scale="linear" if scale == "linlog" else "log")
@@ -639,6 +660,7 @@ def plot_distribution(
         xmax = max(xmax, span[label][1])
         xmin = min(xmin, span[label][0])
         ymin = min(ymin, float((dens - lower).min()))
+        drawn.append(np.column_stack([h.centres[ok], dens - lower]))
     for label, fl in fits_of.items():
         for k, fit in enumerate(fl):
             x0, x1 = span.get(label, (xmin, xmax))  # fitted curves stay where their sample has data
@@ -652,6 +674,7 @@ def plot_distribution(
             if not good.any():
                 continue
             ymin = min(ymin, float(pdf[good].min()))
+            drawn.append(np.column_stack([grid[good], pdf[good]]))
             # a fit in its sample's colour needs no name; one in a colour of its own is named if need be
             named = bool(label) and several and fit_colours[label, k] != colours.get(label)
             entries.setdefault(label, []).extend(ax.plot(
@@ -666,8 +689,11 @@ def plot_distribution(
     ax.set_xlabel("N / ⟨N⟩")
     ax.set_ylabel("P(N / ⟨N⟩)")
     handles = [h for hs in entries.values() for h in hs]
-    # the low-P corner at small N/<N> is where P(N/<N>) has no points, on either scale
-    ax.legend(handles=handles, fontsize=8, loc="lower left")
+    # P(N/<N>) falls from the upper left: the lower-left corner is the empty one, made deep enough below
+    # the lowest bar under the legend that nothing is hidden
+    key = ax.legend(handles=handles, fontsize=8, loc="lower left")
+    if drawn:
+        _clear_legend(ax, key, np.vstack(drawn))
     if title:
         ax.set_title(_notation(title), fontsize=10)
     return ax

@@ -353,6 +353,12 @@ def test_distribution_legend_notation_colours_and_bars(small):
             ends = np.concatenate([np.asarray(s)[:, 1] for s in c.lines[2][0].get_segments()])
             assert ends.min() > 0 and ends.min() >= bottom
         assert_inside_axes(ax)
+        # the legend hides no point nor bar
+        ax.figure.draw_without_rendering()
+        box = ax.get_legend().get_window_extent()
+        for c in ax.containers:
+            xy = ax.transData.transform(np.concatenate([np.asarray(s) for s in c.lines[2][0].get_segments()]))
+            assert not np.any((xy[:, 0] >= box.x0) & (xy[:, 0] <= box.x1) & (xy[:, 1] >= box.y0) & (xy[:, 1] <= box.y1))
     # the demo's legend entries are words
     assert not any(RAW_FLOAT.search(v) or "<N>" in v for v in _LEGEND.values())
 
