@@ -417,7 +417,8 @@ def plot_force_chains(
 def _length(value: float, step: float) -> str:
     """``value`` (m) with the decimals that resolve ``step``, a true minus sign."""
     dec = max(0, int(-np.floor(np.log10(step)))) if step > 0 else 3
-    return f"{value:.{dec}f}".replace("-", "−") if abs(value) >= 0.5 * 10.0**-dec else f"{0.0:.{dec}f}"
+    text = f"{value:.{dec}f}"
+    return text.lstrip("-") if float(text) == 0.0 else text.replace("-", "−")  # no "-0.00"
 
 
 def plot_force_layer(
