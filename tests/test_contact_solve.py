@@ -221,6 +221,41 @@ def test_compiled_error_diagonal_blocks_and_multi_sweep_kernels(m):
     assert np.array_equal(r1, r2) and np.array_equal(u1, u2)
 
 
+@pytest.mark.parametrize("m", [1, 2, 3])
+def test_compiled_nsgs_loop_equals_the_python_loop(m):
+    # the one-call loop (CSC from CSR, prepared 3D blocks, sweeps and checks) on both kernel paths: the same
+    # sweeps and reactions; its CSC arrays are scipy's; every local answer of the 3D sweep is exact
+    p = random_problem(n_bodies=15, n_contacts=30, m=m, mu=0.4, seed=30 + m)
+    res = {b: solve_contact(p, tol=1e-10, options={"backend": b}) for b in ("numba", "python")}
+    assert res["numba"].status is Status.SOLVED and res["numba"].iterations == res["python"].iterations
+    assert np.allclose(res["numba"].r, res["python"].r, rtol=1e-12, atol=1e-14)
+    W = p.W
+    for b in ("numba", "python"):
+        ip, ix, d = kernels(b).csr_to_csc(W.indptr.astype(np.int64), W.indices.astype(np.int64), W.data, p.n)
+        ref = W.tocsc()
+        ref.sort_indices()
+        assert np.array_equal(ip, ref.indptr) and np.array_equal(ix, ref.indices) and np.array_equal(d, ref.data)
+    if m == 3:
+        Wc = W.tocsc()
+        args = (Wc.indptr.astype(np.int64), Wc.indices.astype(np.int64), Wc.data, diagonal_blocks(p))
+        P = kernels("numba").prepare3(args[3])
+        rng = np.random.default_rng(2)
+        r, u = np.zeros(p.n), p.q.copy()
+        for _ in range(3):
+            order = rng.permutation(p.n_contacts).astype(np.int64)
+            before = r.copy()
+            kernels("numba").sweep3(*args, P, p.mu, r, u, order, 1.0)
+            assert np.any(r != before)
+        for a in range(p.n_contacts):  # one visit at a time: each answer is the exact one-contact solution
+            kernels("numba").sweep3(*args, P, p.mu, r, u, np.array([a], dtype=np.int64), 1.0)
+            Wa, ra = args[3][a], r[3 * a:3 * a + 3]
+            one = ContactProblem(W=sp.csr_matrix(Wa), q=u[3 * a:3 * a + 3] - Wa @ ra, mu=p.mu[a], m=3)
+            assert one.error(ra) <= 1e-14
+        x = local_solve(args[3][0], -np.array([1.0, 0.3, -0.2]), 0.4)
+        one = ContactProblem(W=sp.csr_matrix(args[3][0]), q=-np.array([1.0, 0.3, -0.2]), mu=0.4, m=3)
+        assert one.error(x) <= 1e-14
+
+
 def test_nsgs_options_warm_start_and_status():
     p = random_problem(n_bodies=20, n_contacts=40, m=3, mu=0.5, seed=4)
     base = solve_contact(p, tol=1e-9)

@@ -64,7 +64,17 @@ adds ``W[:, a] dr`` (CSC columns of W). Over-relaxation ``omega`` replaces
 the local answer ``x`` by ``P_K((1 - omega) r_a + omega x)``. :func:`_sweeps` runs
 several sweeps in one call and :func:`_error` evaluates the Siconos-scaled
 error without temporaries (equal to :meth:`ContactProblem.error`, tested), so
-that a small problem's sweeps are not dominated by Python calls.
+that a small problem's sweeps are not dominated by Python calls;
+:func:`_nsgs` runs the whole loop of :func:`contactopt.contact.nsgs.solve`.
+
+The 3D sweep (:func:`_sweep3`) is scalar code over blocks prepared once per
+solve (:func:`_prepare_all3`: ``W_aa`` and its inverse, by Cramer's rule
+once): a separated contact already at zero costs its ``q_n`` only, the
+sticking test is the inverse times ``-q`` with one refinement step
+(:func:`_stick3`), and only a sliding contact reaches the block-array code
+(:func:`_slide_start3`: Newton; then the angle search). Its local answers are
+those of :func:`_fast3` / :func:`_local_solve` (which prepare the one block the
+same way).
 """
 
 from __future__ import annotations
@@ -91,6 +101,8 @@ NEWTON_STEPS = 30
 """Most semismooth Newton steps of the 3D local solver before it falls back to the angle search."""
 NEWTON_RTOL = 1e-15
 """The local Newton stops when ``||F||`` is below this times the scale of ``r`` (``||r||_1``, ``||q||_1 / W_nn``)."""
+NP3 = 19
+"""Per-contact numbers of a prepared 3D block (:func:`_prepare3`)."""
 LINE_SEARCH_STEPS = 12
 """Most step halvings of its line search."""
 """Half-width (radians) of the first bracket, about the angle of a contact that was sliding."""
@@ -105,6 +117,10 @@ class Kernels(NamedTuple):
     diagonal_blocks: Callable[..., np.ndarray]
     alart_curnier: Callable[..., float]
     local_solve: Callable[..., np.ndarray]
+    prepare3: Callable[..., np.ndarray]
+    csr_to_csc: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
+    nsgs: Callable[..., tuple[int, float, float]]
+    sweep3: Callable[..., float]
     compiled: bool
 
 
@@ -338,25 +354,62 @@ def _ac_newton3(W: np.ndarray, q: np.ndarray, mu: float, r: np.ndarray, J: np.nd
     r[0], r[1], r[2] = r0, r1, r2
 
 
-def _fast3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndarray, J: np.ndarray) -> bool:
-    """The 3D local solve without the angle search: separation, the closed-form sticking test, else
-    semismooth Newton from the previous reaction (or the projected sticking guess). Writes ``out`` and
-    returns True when the answer is exact (Newton's to :data:`LOCAL_TOL`); False leaves it to the search."""
-    if q[0] >= 0.0:
-        out[0] = out[1] = out[2] = 0.0
-        return True
-    if not W[0, 0] > 0.0:
-        return False
-    x0, x1, x2, ok = _solve3(W, -q[0], -q[1], -q[2])
-    if ok:  # one step of iterative refinement: Cramer's rule alone left local errors up to 1e-14
-        e0, e1, e2, _ = _solve3(W, -(W[0, 0] * x0 + W[0, 1] * x1 + W[0, 2] * x2 + q[0]),
-                                -(W[1, 0] * x0 + W[1, 1] * x1 + W[1, 2] * x2 + q[1]),
-                                -(W[2, 0] * x0 + W[2, 1] * x1 + W[2, 2] * x2 + q[2]))
-        x0, x1, x2 = x0 + e0, x1 + e1, x2 + e2
+def _prepare3(W: np.ndarray, P: np.ndarray) -> None:
+    """Per-contact data of a 3D block ``W`` into ``P`` (length :data:`NP3`): ``W`` row by row (0..8), its
+    inverse (9..17, Cramer's rule once), 1.0 at 18 when ``W`` is invertible (:func:`_solve3`'s test) and
+    ``W_nn > 0``, else 0.0."""
+    for i in range(3):
+        for j in range(3):
+            P[3 * i + j] = W[i, j]
+    c00 = W[1, 1] * W[2, 2] - W[1, 2] * W[2, 1]
+    c01 = W[1, 2] * W[2, 0] - W[1, 0] * W[2, 2]
+    c02 = W[1, 0] * W[2, 1] - W[1, 1] * W[2, 0]
+    det = W[0, 0] * c00 + W[0, 1] * c01 + W[0, 2] * c02
+    size = 1.0
+    for i in range(3):
+        size *= np.sqrt(W[i, 0] * W[i, 0] + W[i, 1] * W[i, 1] + W[i, 2] * W[i, 2])
+    if not (abs(det) > 1e-13 * size and W[0, 0] > 0.0):
+        for k in range(9, NP3):
+            P[k] = 0.0
+        return
+    P[9], P[10], P[11] = c00 / det, (W[0, 2] * W[2, 1] - W[0, 1] * W[2, 2]) / det, \
+        (W[0, 1] * W[1, 2] - W[0, 2] * W[1, 1]) / det
+    P[12], P[13], P[14] = c01 / det, (W[0, 0] * W[2, 2] - W[0, 2] * W[2, 0]) / det, \
+        (W[0, 2] * W[1, 0] - W[0, 0] * W[1, 2]) / det
+    P[15], P[16], P[17] = c02 / det, (W[0, 1] * W[2, 0] - W[0, 0] * W[2, 1]) / det, \
+        (W[0, 0] * W[1, 1] - W[0, 1] * W[1, 0]) / det
+    P[18] = 1.0
+
+
+def _prepare_all3(Wd: np.ndarray) -> np.ndarray:
+    """:func:`_prepare3` of every diagonal block, shape (n_contacts, :data:`NP3`)."""
+    P = np.empty((Wd.shape[0], NP3))
+    for a in range(Wd.shape[0]):
+        _prepare3(Wd[a], P[a])
+    return P
+
+
+def _stick3(P: np.ndarray, a: int, q0: float, q1: float, q2: float) -> tuple[float, float, float]:
+    """Sticking reaction ``-W^-1 q`` of contact ``a`` from its precomputed inverse (``P[a]``,
+    :func:`_prepare3`), with one step of iterative refinement (the inverse alone left local errors up to
+    1e-14)."""
+    x0 = -(P[a, 9] * q0 + P[a, 10] * q1 + P[a, 11] * q2)
+    x1 = -(P[a, 12] * q0 + P[a, 13] * q1 + P[a, 14] * q2)
+    x2 = -(P[a, 15] * q0 + P[a, 16] * q1 + P[a, 17] * q2)
+    e0 = P[a, 0] * x0 + P[a, 1] * x1 + P[a, 2] * x2 + q0
+    e1 = P[a, 3] * x0 + P[a, 4] * x1 + P[a, 5] * x2 + q1
+    e2 = P[a, 6] * x0 + P[a, 7] * x1 + P[a, 8] * x2 + q2
+    return (x0 - (P[a, 9] * e0 + P[a, 10] * e1 + P[a, 11] * e2),
+            x1 - (P[a, 12] * e0 + P[a, 13] * e1 + P[a, 14] * e2),
+            x2 - (P[a, 15] * e0 + P[a, 16] * e1 + P[a, 17] * e2))
+
+
+def _slide_start3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndarray, J: np.ndarray,
+                  x0: float, x1: float, x2: float, ok: bool) -> bool:
+    """The sliding part of :func:`_fast3`: semismooth Newton from the previous reaction when it is loaded,
+    else from the projection of the sticking guess ``x`` (``ok``: that guess exists), else from the
+    normal-only guess; writes ``out``, returns whether its local error is <= :data:`LOCAL_TOL`."""
     nt = np.sqrt(x1 * x1 + x2 * x2)
-    if ok and x0 >= 0.0 and nt <= mu * x0:
-        out[0], out[1], out[2] = x0, x1, x2
-        return True
     if r0[0] > 0.0:
         out[0], out[1], out[2] = r0[0], r0[1], r0[2]
     elif ok and mu * nt > -x0 and nt > 0.0:
@@ -366,6 +419,26 @@ def _fast3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndar
         out[0], out[1], out[2] = -q[0] / W[0, 0], 0.0, 0.0
     _ac_newton3(W, q, mu, out, J)
     return _local_error3(W, q, mu, out[0], out[1], out[2]) <= LOCAL_TOL
+
+
+def _fast3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndarray, J: np.ndarray) -> bool:
+    """The 3D local solve without the angle search: separation, the closed-form sticking test
+    (:func:`_prepare3`, :func:`_stick3`), else :func:`_slide_start3`. Writes ``out`` and returns True when
+    the answer is exact (Newton's to :data:`LOCAL_TOL`); False leaves it to the search. The sweep
+    (:func:`_sweep3`) runs the same steps with the blocks prepared once per solve."""
+    if q[0] >= 0.0:
+        out[0] = out[1] = out[2] = 0.0
+        return True
+    if not W[0, 0] > 0.0:
+        return False
+    P = np.empty((1, NP3))
+    _prepare3(W, P[0])
+    ok = P[0, 18] != 0.0
+    x0, x1, x2 = _stick3(P, 0, q[0], q[1], q[2]) if ok else (0.0, 0.0, 0.0)
+    if ok and x0 >= 0.0 and np.sqrt(x1 * x1 + x2 * x2) <= mu * x0:
+        out[0], out[1], out[2] = x0, x1, x2
+        return True
+    return _slide_start3(W, q, mu, r0, out, J, x0, x1, x2, ok)
 
 
 def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.ndarray:
@@ -445,15 +518,85 @@ def _search3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, newton: np
     return best
 
 
+def _sweep3(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndarray, P: np.ndarray,
+            mu: np.ndarray, r: np.ndarray, u: np.ndarray, order: np.ndarray, omega: float) -> float:
+    """One 3D sweep (:func:`_sweep`'s, the same local answers) with the blocks prepared once per solve
+    (``P``, :func:`_prepare_all3`): scalar code; a separated contact whose reaction is already zero costs
+    its normal ``q_n`` only; the sticking test by the precomputed inverse; Newton and the angle search on
+    the block ``Wd[a]`` only when the contact slides. Returns max |dr|."""
+    dmax = 0.0
+    ra = np.empty(3)
+    qa = np.empty(3)
+    x = np.empty(3)
+    J = np.empty((3, 3))
+    for a in order:
+        base = 3 * a
+        r0, r1, r2 = r[base], r[base + 1], r[base + 2]
+        q0 = u[base] - (P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2)
+        if q0 >= 0.0:
+            if r0 == 0.0 and r1 == 0.0 and r2 == 0.0:
+                continue
+            x0, x1, x2 = 0.0, 0.0, 0.0
+        else:
+            q1 = u[base + 1] - (P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2)
+            q2 = u[base + 2] - (P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2)
+            ok = P[a, 18] != 0.0
+            stick = False
+            s0, s1, s2 = 0.0, 0.0, 0.0
+            if ok:
+                s0, s1, s2 = _stick3(P, a, q0, q1, q2)
+                stick = s0 >= 0.0 and np.sqrt(s1 * s1 + s2 * s2) <= mu[a] * s0
+            if stick:
+                x0, x1, x2 = s0, s1, s2
+            else:
+                ra[0], ra[1], ra[2] = r0, r1, r2
+                qa[0], qa[1], qa[2] = q0, q1, q2
+                Wa = Wd[a]
+                if ok:
+                    exact = _slide_start3(Wa, qa, mu[a], ra, x, J, s0, s1, s2, True)
+                else:
+                    exact = _fast3(Wa, qa, mu[a], ra, x, J)
+                if exact:
+                    x0, x1, x2 = x[0], x[1], x[2]
+                else:
+                    y = _search3(Wa, qa, mu[a], ra, x)
+                    x0, x1, x2 = y[0], y[1], y[2]
+        if omega != 1.0:
+            ra[0], ra[1], ra[2] = (1.0 - omega) * r0 + omega * x0, (1.0 - omega) * r1 + omega * x1, \
+                (1.0 - omega) * r2 + omega * x2
+            y = _project(ra, mu[a])
+            x0, x1, x2 = y[0], y[1], y[2]
+        d = x0 - r0
+        if d != 0.0:
+            for p in range(indptr[base], indptr[base + 1]):
+                u[indices[p]] += data[p] * d
+            r[base] = x0
+            dmax = max(dmax, abs(d))
+        d = x1 - r1
+        if d != 0.0:
+            for p in range(indptr[base + 1], indptr[base + 2]):
+                u[indices[p]] += data[p] * d
+            r[base + 1] = x1
+            dmax = max(dmax, abs(d))
+        d = x2 - r2
+        if d != 0.0:
+            for p in range(indptr[base + 2], indptr[base + 3]):
+                u[indices[p]] += data[p] * d
+            r[base + 2] = x2
+            dmax = max(dmax, abs(d))
+    return dmax
+
+
 def _sweep(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndarray, mu: np.ndarray,
            r: np.ndarray, u: np.ndarray, order: np.ndarray, omega: float) -> float:
     """One Gauss--Seidel sweep over ``order``, in place on ``r`` and ``u``; returns max |dr| (module docstring)."""
     m = Wd.shape[1]
+    if m == 3:
+        return _sweep3(indptr, indices, data, Wd, _prepare_all3(Wd), mu, r, u, order, omega)
     dmax = 0.0
     ra = np.empty(m)
     qa = np.empty(m)
     x = np.empty(m)
-    J = np.empty((3, 3))
     for a in order:
         base = a * m
         Wa = Wd[a]
@@ -464,11 +607,7 @@ def _sweep(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nda
             for j in range(m):
                 s -= Wa[i, j] * ra[j]
             qa[i] = s
-        if m == 3:
-            if not _fast3(Wa, qa, mu[a], ra, x, J):
-                x = _search3(Wa, qa, mu[a], ra, x)
-        else:
-            x = _local_solve(Wa, qa, mu[a], ra)
+        x = _local_solve(Wa, qa, mu[a], ra)
         if omega != 1.0:
             x = _project((1.0 - omega) * ra + omega * x, mu[a])
         for k in range(m):
@@ -489,6 +628,64 @@ def _sweeps(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nd
     for _ in range(n_sweeps):
         dmax = _sweep(indptr, indices, data, Wd, mu, r, u, order, omega)
     return dmax
+
+
+def _csr_to_csc(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
+                n_cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """CSC arrays of a CSR matrix with ``n_cols`` columns (duplicates kept, rows sorted within a column)."""
+    nnz = indptr[indptr.shape[0] - 1]
+    cptr = np.zeros(n_cols + 1, dtype=np.int64)
+    for p in range(nnz):
+        cptr[indices[p] + 1] += 1
+    for j in range(n_cols):
+        cptr[j + 1] += cptr[j]
+    fill = cptr[:n_cols].copy()
+    rows = np.empty(nnz, dtype=np.int64)
+    vals = np.empty(nnz)
+    for i in range(indptr.shape[0] - 1):
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            rows[fill[j]] = i
+            vals[fill[j]] = data[p]
+            fill[j] += 1
+    return cptr, rows, vals
+
+
+def _residual_velocity(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, r: np.ndarray, q: np.ndarray,
+                       u: np.ndarray) -> None:
+    """``u = W r + q`` in place from W's CSC arrays."""
+    for i in range(q.shape[0]):
+        u[i] = q[i]
+    for col in range(r.shape[0]):
+        rc = r[col]
+        if rc != 0.0:
+            for p in range(indptr[col], indptr[col + 1]):
+                u[indices[p]] += data[p] * rc
+
+
+def _nsgs(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndarray, P: np.ndarray,
+          q: np.ndarray, mu: np.ndarray, r: np.ndarray, u: np.ndarray, order: np.ndarray, omega: float, tol: float,
+          cap: int, check: int, q_norm: float) -> tuple[int, float, float]:
+    """The NSGS loop of :func:`contactopt.contact.nsgs.solve` (fixed order) in one call: sweeps of
+    :func:`_sweep3` (m = 3, ``P`` prepared) or :func:`_sweep`, with ``u = W r + q`` recomputed and the
+    error (:func:`_error`) evaluated every ``check`` sweeps and after the last; in place on ``r``, ``u``.
+    Returns (sweeps done, error, last max |dr|)."""
+    m = Wd.shape[1]
+    _residual_velocity(indptr, indices, data, r, q, u)
+    err = _error(r, u, mu, m, q_norm)
+    sweeps = 0
+    dmax = 0.0
+    while err > tol and sweeps < cap:
+        n = min(check - sweeps % check, cap - sweeps)
+        for _ in range(n):
+            if m == 3:
+                dmax = _sweep3(indptr, indices, data, Wd, P, mu, r, u, order, omega)
+            else:
+                dmax = _sweep(indptr, indices, data, Wd, mu, r, u, order, omega)
+        sweeps += n
+        _residual_velocity(indptr, indices, data, r, q, u)  # drop the round-off of the incremental updates
+        err = _error(r, u, mu, m, q_norm)
+    return sweeps, err, dmax
 
 
 def _alart_curnier(R: np.ndarray, U: np.ndarray, mu: np.ndarray, rho_n: np.ndarray, rho_t: np.ndarray,
@@ -602,14 +799,16 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_fast3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_diagonal_blocks", "_alart_curnier")
-_PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _alart_curnier, _local_solve, False)
+_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_diagonal_blocks", "_alart_curnier")
+_PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _alart_curnier, _local_solve, _prepare_all3, _csr_to_csc,
+                 _nsgs, _sweep3, False)
 _COMPILED: list[Kernels] = []
 
 
 def _compile() -> Kernels:
     ns = compile_namespace(globals(), _KERNEL_NAMES)
-    return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_diagonal_blocks"], ns["_alart_curnier"], ns["_local_solve"], True)
+    return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_diagonal_blocks"], ns["_alart_curnier"],
+                   ns["_local_solve"], ns["_prepare_all3"], ns["_csr_to_csc"], ns["_nsgs"], ns["_sweep3"], True)
 
 
 def kernels(backend: str = "auto") -> Kernels:
@@ -625,13 +824,16 @@ def kernels(backend: str = "auto") -> Kernels:
 
 
 def _warm_up(k: Kernels) -> None:
-    """Run the compiled sweep once on a one-contact 3D problem, so that compilation (or loading the
-    disk cache) happens here and not inside the first timed solve."""
-    Wd = np.eye(3).reshape(1, 3, 3)
-    indptr = np.arange(4, dtype=np.int64)
-    indices = np.arange(3, dtype=np.int64)
-    k.sweep(indptr, indices, np.ones(3), Wd, np.full(1, 0.5), np.zeros(3), np.array([-1.0, 1.0, 0.0]),
-            np.zeros(1, dtype=np.int64), 1.0)
+    """Run the compiled kernels of a solve once on a one-contact 3D problem, so that compilation (or
+    loading the disk cache) happens here and not inside the first timed solve."""
+    indptr, indices, data = k.csr_to_csc(np.arange(4, dtype=np.int64), np.arange(3, dtype=np.int64), np.ones(3), 3)
+    Wd = k.diagonal_blocks(indptr, indices, data, 3)
+    P = k.prepare3(Wd)
+    mu, order = np.full(1, 0.5), np.zeros(1, dtype=np.int64)
+    k.nsgs(indptr, indices, data, Wd, P, np.array([-1.0, 1.0, 0.0]), mu, np.zeros(3), np.empty(3), order, 1.0, 1e-8,
+           10, 5, 1.0)
+    k.sweep(indptr, indices, data, Wd, mu, np.zeros(3), np.array([-1.0, 1.0, 0.0]), order, 1.0)
+    k.error(np.zeros(3), np.ones(3), mu, 3, 1.0)
 
 
 def local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray | None = None,

@@ -10,8 +10,15 @@ new impulse. Without friction this is projected Gauss--Seidel on the LCP.
 
 Stopping: contactopt's Siconos-scaled error (:meth:`ContactProblem.error`'s
 formula, evaluated by the compiled :func:`._kernels._error`, from ``r`` with
-``u`` recomputed) is evaluated every ``check_every`` sweeps (run in one
-kernel call) and after the last; ``solved`` when it is <= ``tol``, else ``max_iter``.
+``u`` recomputed) is evaluated every ``check_every`` sweeps and after the
+last; ``solved`` when it is <= ``tol``, else ``max_iter``.
+
+Set-up and loop: W's CSC arrays are built from its CSR arrays by a kernel
+(:func:`._kernels._csr_to_csc`), the diagonal blocks extracted and, for m = 3,
+prepared once (:func:`._kernels._prepare_all3`: each block and its inverse);
+with the natural or reversed order the whole sweep / check loop is one kernel
+call (:func:`._kernels._nsgs`), so that a small problem is not dominated by
+Python calls; the random order reshuffles in Python between sweeps.
 """
 
 from __future__ import annotations
@@ -70,31 +77,36 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
     k = kernels(str(options.get("backend", "auto")))
     cap = MAX_ITER if max_iter is None else int(max_iter)
     m, nc = problem.m, problem.n_contacts
-    Wc = problem.W.tocsc()
-    Wc.sort_indices()
-    indptr, indices, data = (np.ascontiguousarray(Wc.indptr, dtype=np.int64),
-                             np.ascontiguousarray(Wc.indices, dtype=np.int64), np.ascontiguousarray(Wc.data))
+    W = problem.W
+    indptr, indices, data = k.csr_to_csc(np.asarray(W.indptr, dtype=np.int64), np.asarray(W.indices, dtype=np.int64),
+                                         np.asarray(W.data, dtype=float), problem.n)
     Wd = k.diagonal_blocks(indptr, indices, data, m)
+    P = k.prepare3(Wd) if m == 3 else np.zeros((nc, 0))
     r = np.zeros(problem.n) if warm_start is None else np.array(warm_start, dtype=float)
-    u = np.asarray(problem.W @ r + problem.q)
-    rng = np.random.default_rng(int(options.get("seed", 0))) if order_name == "random" else None
+    u = np.empty(problem.n)
+    q = np.ascontiguousarray(problem.q, dtype=float)
+    mu = np.ascontiguousarray(problem.mu, dtype=float)
     order = np.arange(nc, dtype=np.int64)
     if order_name == "reversed":
         order = order[::-1].copy()
-    q_norm = float(np.linalg.norm(problem.q))
-    err = k.error(r, u, problem.mu, m, q_norm)
-    sweeps, dmax = 0, 0.0
-    while err > tol and sweeps < cap:
-        n = min(check - sweeps % check, cap - sweeps)  # sweeps up to the next error evaluation
-        if rng is not None:
+    q_norm = float(np.linalg.norm(q))
+    if order_name != "random":
+        sweeps, err, dmax = k.nsgs(indptr, indices, data, Wd, P, q, mu, r, u, order, omega, float(tol), cap, check,
+                                   q_norm)
+        sweeps, err, dmax = int(sweeps), float(err), float(dmax)
+    else:
+        rng = np.random.default_rng(int(options.get("seed", 0)))
+        u = np.asarray(W @ r + q)
+        err = k.error(r, u, mu, m, q_norm)
+        sweeps, dmax = 0, 0.0
+        while err > tol and sweeps < cap:
+            n = min(check - sweeps % check, cap - sweeps)  # sweeps up to the next error evaluation
             for _ in range(n):
                 order = rng.permutation(nc).astype(np.int64)
-                dmax = float(k.sweep(indptr, indices, data, Wd, problem.mu, r, u, order, omega))
-        else:
-            dmax = float(k.sweeps(indptr, indices, data, Wd, problem.mu, r, u, order, omega, n))
-        sweeps += n
-        u = np.asarray(problem.W @ r + problem.q)  # drop the round-off of the incremental updates
-        err = k.error(r, u, problem.mu, m, q_norm)
+                dmax = float(k.sweep(indptr, indices, data, Wd, mu, r, u, order, omega))
+            sweeps += n
+            u = np.asarray(W @ r + q)  # drop the round-off of the incremental updates
+            err = k.error(r, u, mu, m, q_norm)
     status = Status.SOLVED if err <= tol else Status.MAX_ITER
     msg = (f"NSGS: error {err:.2e} after {sweeps} sweeps" if status is Status.SOLVED
            else f"NSGS: error {err:.2e} > tol {tol:g} after {sweeps} sweeps (max_iter)")
