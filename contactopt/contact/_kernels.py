@@ -101,7 +101,7 @@ NEWTON_STEPS = 30
 """Most semismooth Newton steps of the 3D local solver before it falls back to the angle search."""
 NEWTON_RTOL = 1e-15
 """The local Newton stops when ``||F||`` is below this times the scale of ``r`` (``||r||_1``, ``||q||_1 / W_nn``)."""
-NP3 = 19
+NP3 = 21
 """Per-contact numbers of a prepared 3D block (:func:`_prepare3`)."""
 LINE_SEARCH_STEPS = 12
 """Most step halvings of its line search."""
@@ -218,12 +218,12 @@ def _scan3(W: np.ndarray, q: np.ndarray, mu: float, n_angles: int, best: np.ndar
     return best_err
 
 
-def _ac_residual3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float, r2: float, rho_n: float,
+def _ac_residual3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float, r2: float, rho_n: float,
                   rho_t: float) -> tuple[float, float, float]:
     """Alart--Curnier function ``F`` of one 3D contact at ``r = (r0, r1, r2)`` (module docstring)."""
-    u0 = W[0, 0] * r0 + W[0, 1] * r1 + W[0, 2] * r2 + q[0]
-    u1 = W[1, 0] * r0 + W[1, 1] * r1 + W[1, 2] * r2 + q[1]
-    u2 = W[2, 0] * r0 + W[2, 1] * r1 + W[2, 2] * r2 + q[2]
+    u0 = P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2 + q0
+    u1 = P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2 + q1
+    u2 = P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2 + q2
     dn = r0 - rho_n * u0
     z1 = r1 - rho_t * u1
     z2 = r2 - rho_t * u2
@@ -237,27 +237,27 @@ def _ac_residual3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float,
     return f0, r1 - b * z1 / nz, r2 - b * z2 / nz
 
 
-def _ac_jacobian3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float, r2: float, rho_n: float,
+def _ac_jacobian3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float, r2: float, rho_n: float,
                   rho_t: float, J: np.ndarray) -> None:
     """A generalised Jacobian ``J = A + B W`` of :func:`_ac_residual3` at ``r`` (module docstring)."""
-    u0 = W[0, 0] * r0 + W[0, 1] * r1 + W[0, 2] * r2 + q[0]
-    u1 = W[1, 0] * r0 + W[1, 1] * r1 + W[1, 2] * r2 + q[1]
-    u2 = W[2, 0] * r0 + W[2, 1] * r1 + W[2, 2] * r2 + q[2]
+    u0 = P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2 + q0
+    u1 = P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2 + q1
+    u2 = P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2 + q2
     dn = r0 - rho_n * u0
     z1 = r1 - rho_t * u1
     z2 = r2 - rho_t * u2
     b = mu * dn if dn > 0.0 else 0.0
     nz = np.sqrt(z1 * z1 + z2 * z2)
     if dn > 0.0:  # F_n = rho_n u_n
-        J[0, 0], J[0, 1], J[0, 2] = rho_n * W[0, 0], rho_n * W[0, 1], rho_n * W[0, 2]
+        J[0, 0], J[0, 1], J[0, 2] = rho_n * P[a, 0], rho_n * P[a, 1], rho_n * P[a, 2]
     else:  # F_n = r_n
         J[0, 0], J[0, 1], J[0, 2] = 1.0, 0.0, 0.0
     if b == 0.0:  # F_t = r_t
         J[1, 0], J[1, 1], J[1, 2] = 0.0, 1.0, 0.0
         J[2, 0], J[2, 1], J[2, 2] = 0.0, 0.0, 1.0
     elif nz <= b:  # F_t = rho_t u_t
-        J[1, 0], J[1, 1], J[1, 2] = rho_t * W[1, 0], rho_t * W[1, 1], rho_t * W[1, 2]
-        J[2, 0], J[2, 1], J[2, 2] = rho_t * W[2, 0], rho_t * W[2, 1], rho_t * W[2, 2]
+        J[1, 0], J[1, 1], J[1, 2] = rho_t * P[a, 3], rho_t * P[a, 4], rho_t * P[a, 5]
+        J[2, 0], J[2, 1], J[2, 2] = rho_t * P[a, 6], rho_t * P[a, 7], rho_t * P[a, 8]
     else:
         # F_t = r_t - b e, e = z / |z|: dF_t = dr_t - e db - G dz, db = mu (dr_n - rho_n du_n),
         # dz = dr_t - rho_t du_t, G = (b / |z|) (I - e e^T)
@@ -267,9 +267,9 @@ def _ac_jacobian3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float,
         G11 = g * (1.0 - e1 * e1)
         G12 = -g * e1 * e2
         G22 = g * (1.0 - e2 * e2)
-        db0, db1, db2 = mu * (1.0 - rho_n * W[0, 0]), -mu * rho_n * W[0, 1], -mu * rho_n * W[0, 2]
-        za0, za1, za2 = -rho_t * W[1, 0], 1.0 - rho_t * W[1, 1], -rho_t * W[1, 2]
-        zb0, zb1, zb2 = -rho_t * W[2, 0], -rho_t * W[2, 1], 1.0 - rho_t * W[2, 2]
+        db0, db1, db2 = mu * (1.0 - rho_n * P[a, 0]), -mu * rho_n * P[a, 1], -mu * rho_n * P[a, 2]
+        za0, za1, za2 = -rho_t * P[a, 3], 1.0 - rho_t * P[a, 4], -rho_t * P[a, 5]
+        zb0, zb1, zb2 = -rho_t * P[a, 6], -rho_t * P[a, 7], 1.0 - rho_t * P[a, 8]
         J[1, 0] = -e1 * db0 - G11 * za0 - G12 * zb0
         J[1, 1] = 1.0 - e1 * db1 - G11 * za1 - G12 * zb1
         J[1, 2] = -e1 * db2 - G11 * za2 - G12 * zb2
@@ -285,10 +285,10 @@ def _solve3(A: np.ndarray, b0: float, b1: float, b2: float) -> tuple[float, floa
     c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
     c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
     det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
-    size = 1.0
+    size2 = 1.0  # the squared product of the row norms (no square roots)
     for i in range(3):
-        size *= np.sqrt(A[i, 0] * A[i, 0] + A[i, 1] * A[i, 1] + A[i, 2] * A[i, 2])
-    if not abs(det) > 1e-13 * size:
+        size2 *= A[i, 0] * A[i, 0] + A[i, 1] * A[i, 1] + A[i, 2] * A[i, 2]
+    if not det * det > 1e-26 * size2:
         return 0.0, 0.0, 0.0, False
     x0 = (b0 * c00 + b1 * (A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]) + b2 * (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1])) / det
     x1 = (b0 * c01 + b1 * (A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]) + b2 * (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2])) / det
@@ -296,11 +296,11 @@ def _solve3(A: np.ndarray, b0: float, b1: float, b2: float) -> tuple[float, floa
     return x0, x1, x2, True
 
 
-def _local_error3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float, r2: float) -> float:
+def _local_error3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float, r2: float) -> float:
     """:func:`_local_error` of the 3D reaction ``(r0, r1, r2)``, without temporaries."""
-    u0 = W[0, 0] * r0 + W[0, 1] * r1 + W[0, 2] * r2 + q[0]
-    u1 = W[1, 0] * r0 + W[1, 1] * r1 + W[1, 2] * r2 + q[1]
-    u2 = W[2, 0] * r0 + W[2, 1] * r1 + W[2, 2] * r2 + q[2]
+    u0 = P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2 + q0
+    u1 = P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2 + q1
+    u2 = P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2 + q2
     x0 = r0 - (u0 + mu * np.sqrt(u1 * u1 + u2 * u2))
     x1 = r1 - u1
     x2 = r2 - u2
@@ -315,34 +315,32 @@ def _local_error3(W: np.ndarray, q: np.ndarray, mu: float, r0: float, r1: float,
         p2 = x2 * mu * p0 / nt if nt > 0.0 else 0.0
     f0, f1, f2 = r0 - p0, r1 - p1, r2 - p2
     nf = np.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
-    den = max(np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]), np.sqrt(r0 * r0 + r1 * r1 + r2 * r2),
+    den = max(np.sqrt(q0 * q0 + q1 * q1 + q2 * q2), np.sqrt(r0 * r0 + r1 * r1 + r2 * r2),
               np.sqrt(u0 * u0 + u1 * u1 + u2 * u2))
     return nf / den if den > 0.0 else nf
 
 
-def _ac_newton3(W: np.ndarray, q: np.ndarray, mu: float, r: np.ndarray, J: np.ndarray) -> None:
+def _ac_newton3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r: np.ndarray, J: np.ndarray) -> None:
     """Semismooth Newton on the Alart--Curnier function of one 3D contact, in place on ``r`` (``J`` a 3x3
     work array), with a backtracking (Armijo) line search on ``1/2 ||F||^2``; stops after
     :data:`NEWTON_STEPS` steps, at round-off (:data:`NEWTON_RTOL`), or when a step is singular or the
     line search fails (module docstring)."""
-    rho_n = 1.0 / W[0, 0]
-    wt = 0.5 * (W[1, 1] + W[2, 2])
-    rho_t = 1.0 / wt if wt > 0.0 else rho_n
-    qs = rho_n * (abs(q[0]) + abs(q[1]) + abs(q[2]))  # the scale of r
+    rho_n, rho_t = P[a, 19], P[a, 20]
+    qs = rho_n * (abs(q0) + abs(q1) + abs(q2))  # the scale of r
     r0, r1, r2 = r[0], r[1], r[2]
-    f0, f1, f2 = _ac_residual3(W, q, mu, r0, r1, r2, rho_n, rho_t)
+    f0, f1, f2 = _ac_residual3(P, a, q0, q1, q2, mu, r0, r1, r2, rho_n, rho_t)
     th = f0 * f0 + f1 * f1 + f2 * f2
     for _ in range(NEWTON_STEPS):
         if th <= (NEWTON_RTOL * max(abs(r0) + abs(r1) + abs(r2), qs)) ** 2:
             break
-        _ac_jacobian3(W, q, mu, r0, r1, r2, rho_n, rho_t, J)
+        _ac_jacobian3(P, a, q0, q1, q2, mu, r0, r1, r2, rho_n, rho_t, J)
         d0, d1, d2, ok = _solve3(J, -f0, -f1, -f2)
         if not ok:
             break
         t = 1.0
         accepted = False
         for _ls in range(LINE_SEARCH_STEPS):
-            f0, f1, f2 = _ac_residual3(W, q, mu, r0 + t * d0, r1 + t * d1, r2 + t * d2, rho_n, rho_t)
+            f0, f1, f2 = _ac_residual3(P, a, q0, q1, q2, mu, r0 + t * d0, r1 + t * d1, r2 + t * d2, rho_n, rho_t)
             tht = f0 * f0 + f1 * f1 + f2 * f2
             if tht <= (1.0 - 1e-4 * t) * th:
                 accepted = True
@@ -357,7 +355,8 @@ def _ac_newton3(W: np.ndarray, q: np.ndarray, mu: float, r: np.ndarray, J: np.nd
 def _prepare3(W: np.ndarray, P: np.ndarray) -> None:
     """Per-contact data of a 3D block ``W`` into ``P`` (length :data:`NP3`): ``W`` row by row (0..8), its
     inverse (9..17, Cramer's rule once), 1.0 at 18 when ``W`` is invertible (:func:`_solve3`'s test) and
-    ``W_nn > 0``, else 0.0."""
+    ``W_nn > 0``, else 0.0; the Alart--Curnier parameters ``rho_n = 1 / W_nn``, ``rho_t = 2 / (W_t1t1 +
+    W_t2t2)`` (19, 20)."""
     for i in range(3):
         for j in range(3):
             P[3 * i + j] = W[i, j]
@@ -365,11 +364,15 @@ def _prepare3(W: np.ndarray, P: np.ndarray) -> None:
     c01 = W[1, 2] * W[2, 0] - W[1, 0] * W[2, 2]
     c02 = W[1, 0] * W[2, 1] - W[1, 1] * W[2, 0]
     det = W[0, 0] * c00 + W[0, 1] * c01 + W[0, 2] * c02
-    size = 1.0
+    size2 = 1.0  # the squared product of the row norms (no square roots)
     for i in range(3):
-        size *= np.sqrt(W[i, 0] * W[i, 0] + W[i, 1] * W[i, 1] + W[i, 2] * W[i, 2])
-    if not (abs(det) > 1e-13 * size and W[0, 0] > 0.0):
-        for k in range(9, NP3):
+        size2 *= W[i, 0] * W[i, 0] + W[i, 1] * W[i, 1] + W[i, 2] * W[i, 2]
+    rho_n = 1.0 / W[0, 0] if W[0, 0] > 0.0 else 0.0
+    wt = 0.5 * (W[1, 1] + W[2, 2])
+    P[19] = rho_n
+    P[20] = 1.0 / wt if wt > 0.0 else rho_n
+    if not (det * det > 1e-26 * size2 and W[0, 0] > 0.0):
+        for k in range(9, 19):
             P[k] = 0.0
         return
     P[9], P[10], P[11] = c00 / det, (W[0, 2] * W[2, 1] - W[0, 1] * W[2, 2]) / det, \
@@ -404,21 +407,22 @@ def _stick3(P: np.ndarray, a: int, q0: float, q1: float, q2: float) -> tuple[flo
             x2 - (P[a, 15] * e0 + P[a, 16] * e1 + P[a, 17] * e2))
 
 
-def _slide_start3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndarray, J: np.ndarray,
-                  x0: float, x1: float, x2: float, ok: bool) -> bool:
-    """The sliding part of :func:`_fast3`: semismooth Newton from the previous reaction when it is loaded,
-    else from the projection of the sticking guess ``x`` (``ok``: that guess exists), else from the
-    normal-only guess; writes ``out``, returns whether its local error is <= :data:`LOCAL_TOL`."""
+def _slide_start3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float,
+                  r2: float, out: np.ndarray, J: np.ndarray, x0: float, x1: float, x2: float, ok: bool) -> bool:
+    """The sliding part of :func:`_fast3` for contact ``a`` of the prepared blocks ``P``: semismooth Newton
+    from the previous reaction ``(r0, r1, r2)`` when it is loaded, else from the projection of the sticking
+    guess ``x`` (``ok``: that guess exists), else from the normal-only guess; writes ``out``, returns whether
+    its local error is <= :data:`LOCAL_TOL`."""
     nt = np.sqrt(x1 * x1 + x2 * x2)
-    if r0[0] > 0.0:
-        out[0], out[1], out[2] = r0[0], r0[1], r0[2]
+    if r0 > 0.0:
+        out[0], out[1], out[2] = r0, r1, r2
     elif ok and mu * nt > -x0 and nt > 0.0:
         s = (x0 + mu * nt) / (1.0 + mu * mu)
         out[0], out[1], out[2] = s, x1 * mu * s / nt, x2 * mu * s / nt
     else:
-        out[0], out[1], out[2] = -q[0] / W[0, 0], 0.0, 0.0
-    _ac_newton3(W, q, mu, out, J)
-    return _local_error3(W, q, mu, out[0], out[1], out[2]) <= LOCAL_TOL
+        out[0], out[1], out[2] = -q0 * P[a, 19], 0.0, 0.0
+    _ac_newton3(P, a, q0, q1, q2, mu, out, J)
+    return _local_error3(P, a, q0, q1, q2, mu, out[0], out[1], out[2]) <= LOCAL_TOL
 
 
 def _fast3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndarray, J: np.ndarray) -> bool:
@@ -438,7 +442,7 @@ def _fast3(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray, out: np.ndar
     if ok and x0 >= 0.0 and np.sqrt(x1 * x1 + x2 * x2) <= mu * x0:
         out[0], out[1], out[2] = x0, x1, x2
         return True
-    return _slide_start3(W, q, mu, r0, out, J, x0, x1, x2, ok)
+    return _slide_start3(P, 0, q[0], q[1], q[2], mu, r0[0], r0[1], r0[2], out, J, x0, x1, x2, ok)
 
 
 def _local_solve(W: np.ndarray, q: np.ndarray, mu: float, r0: np.ndarray) -> np.ndarray:
@@ -548,15 +552,13 @@ def _sweep3(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nd
                 stick = s0 >= 0.0 and np.sqrt(s1 * s1 + s2 * s2) <= mu[a] * s0
             if stick:
                 x0, x1, x2 = s0, s1, s2
-            else:
+            elif ok and _slide_start3(P, a, q0, q1, q2, mu[a], r0, r1, r2, x, J, s0, s1, s2, True):
+                x0, x1, x2 = x[0], x[1], x[2]
+            else:  # a singular block, or Newton not exact: the full local solve on the block
                 ra[0], ra[1], ra[2] = r0, r1, r2
                 qa[0], qa[1], qa[2] = q0, q1, q2
                 Wa = Wd[a]
-                if ok:
-                    exact = _slide_start3(Wa, qa, mu[a], ra, x, J, s0, s1, s2, True)
-                else:
-                    exact = _fast3(Wa, qa, mu[a], ra, x, J)
-                if exact:
+                if not ok and _fast3(Wa, qa, mu[a], ra, x, J):
                     x0, x1, x2 = x[0], x[1], x[2]
                 else:
                     y = _search3(Wa, qa, mu[a], ra, x)
