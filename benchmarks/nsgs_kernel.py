@@ -2,18 +2,23 @@
 
 Problems
 --------
-Every 3D ``*.hdf5`` of the folders given (default: ``/tmp/kernel_steps``, the
-dumped steps of a 3D cylinder contact-dynamics run, see below; then
-``../shared/data/fclib`` beside the repository and ``tests/data/fclib``);
-files equal by sha256 are listed once, in the first folder holding one
-(:func:`cd_fclib.discover`), files
-with fewer than ``--min-contacts`` contacts are skipped.
+Every 3D ``*.hdf5`` of the folders given (default: ``/tmp/kernel_steps`` and
+``/tmp/kernel_steps_1000``, the dumped steps of two 3D cylinder
+contact-dynamics runs, see below; then ``../shared/data/fclib`` beside the
+repository and ``tests/data/fclib``); files equal by sha256 are listed once,
+in the first folder holding one (:func:`cd_fclib.discover`); files with fewer
+than ``--min-contacts`` contacts are skipped.
 
-A step set is made once by::
+The step sets are made once by::
 
     python -c "from contactopt.md.protocols import UniaxialCompression, generate; \\
         generate(UniaxialCompression(n=300, max_steps=5000), 0, engine='cd', \\
         dump_steps='/tmp/kernel_steps', dump_every=50)"
+    python -c "from contactopt.md.protocols import UniaxialCompression, generate; \\
+        generate(UniaxialCompression(n=1000, max_steps=3000), 0, engine='cd', \\
+        dump_steps='/tmp/kernel_steps_1000', dump_every=100)"
+
+(100 steps of 1 to 167 contacts; 29 steps of 7 to 255 contacts.)
 
 Timing
 ------
@@ -56,7 +61,7 @@ sys.path.insert(0, str(HERE))
 import cd_fclib  # noqa: E402
 
 RESULTS = HERE / "results" / "nsgs_kernel.json"
-DEFAULT_DIRS = (Path("/tmp/kernel_steps"), cd_fclib.SHARED_DATA, cd_fclib.TEST_DATA)
+DEFAULT_DIRS = (Path("/tmp/kernel_steps"), Path("/tmp/kernel_steps_1000"), cd_fclib.SHARED_DATA, cd_fclib.TEST_DATA)
 MAX_ITER = 20000
 
 

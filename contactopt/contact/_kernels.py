@@ -120,6 +120,7 @@ class Kernels(NamedTuple):
     prepare3: Callable[..., np.ndarray]
     csr_to_csc: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray]]
     nsgs: Callable[..., tuple[int, float, float]]
+    solve_csr: Callable[..., tuple[int, float, float]]
     sweep3: Callable[..., float]
     compiled: bool
 
@@ -669,9 +670,11 @@ def _nsgs(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndar
           q: np.ndarray, mu: np.ndarray, r: np.ndarray, u: np.ndarray, order: np.ndarray, omega: float, tol: float,
           cap: int, check: int, q_norm: float) -> tuple[int, float, float]:
     """The NSGS loop of :func:`contactopt.contact.nsgs.solve` (fixed order) in one call: sweeps of
-    :func:`_sweep3` (m = 3, ``P`` prepared) or :func:`_sweep`, with ``u = W r + q`` recomputed and the
-    error (:func:`_error`) evaluated every ``check`` sweeps and after the last; in place on ``r``, ``u``.
-    Returns (sweeps done, error, last max |dr|)."""
+    :func:`_sweep3` (m = 3, ``P`` prepared) or :func:`_sweep`, the error (:func:`_error`) evaluated every
+    ``check`` sweeps on the incrementally updated ``u``; when that is <= ``tol``, and after the last sweep,
+    ``u = W r + q`` is recomputed (dropping the round-off of the increments) and the error re-evaluated,
+    which alone decides. In place on ``r``, ``u`` (``u`` exact on return). Returns (sweeps done, error,
+    last max |dr|)."""
     m = Wd.shape[1]
     _residual_velocity(indptr, indices, data, r, q, u)
     err = _error(r, u, mu, m, q_norm)
@@ -685,9 +688,42 @@ def _nsgs(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndar
             else:
                 dmax = _sweep(indptr, indices, data, Wd, mu, r, u, order, omega)
         sweeps += n
-        _residual_velocity(indptr, indices, data, r, q, u)  # drop the round-off of the incremental updates
         err = _error(r, u, mu, m, q_norm)
+        if err <= tol or sweeps >= cap:
+            _residual_velocity(indptr, indices, data, r, q, u)
+            err = _error(r, u, mu, m, q_norm)
     return sweeps, err, dmax
+
+
+def _solve_csr(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, q: np.ndarray, mu: np.ndarray, m: int,
+               r: np.ndarray, reverse: bool, omega: float, tol: float, cap: int,
+               check: int) -> tuple[int, float, float]:
+    """The whole fixed-order NSGS solve from W's CSR arrays in one call, in place on ``r``: the error of the
+    start first (``u = W r + q`` by rows; a start already within ``tol`` returns at once, without set-up),
+    then :func:`_csr_to_csc`, :func:`_diagonal_blocks`, :func:`_prepare_all3` (m = 3) and :func:`_nsgs`.
+    Returns (sweeps, error, last max |dr|)."""
+    n = q.shape[0]
+    nc = n // m
+    q_norm = 0.0
+    for i in range(n):
+        q_norm += q[i] * q[i]
+    q_norm = np.sqrt(q_norm)
+    u = np.empty(n)
+    for i in range(n):
+        s = q[i]
+        for p in range(indptr[i], indptr[i + 1]):
+            s += data[p] * r[indices[p]]
+        u[i] = s
+    err = _error(r, u, mu, m, q_norm)
+    if err <= tol or cap <= 0:
+        return 0, err, 0.0
+    cptr, rows, vals = _csr_to_csc(indptr, indices, data, n)
+    Wd = _diagonal_blocks(cptr, rows, vals, m)
+    P = _prepare_all3(Wd) if m == 3 else np.zeros((nc, 0))
+    order = np.empty(nc, dtype=np.int64)
+    for a in range(nc):
+        order[a] = nc - 1 - a if reverse else a
+    return _nsgs(cptr, rows, vals, Wd, P, q, mu, r, u, order, omega, tol, cap, check, q_norm)
 
 
 def _alart_curnier(R: np.ndarray, U: np.ndarray, mu: np.ndarray, rho_n: np.ndarray, rho_t: np.ndarray,
@@ -766,9 +802,13 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     nu = 0.0
     for a in range(r.shape[0] // m):
         base = a * m
+        zero = True
         for k in range(m):
             nr += r[base + k] * r[base + k]
             nu += u[base + k] * u[base + k]
+            zero = zero and r[base + k] == 0.0
+        if zero and u[base] >= 0.0:  # separated at r = 0: r - u~ is in the polar cone, F_a = r_a = 0
+            continue
         if m == 1:
             f = r[base] - max(r[base] - u[base], 0.0)
             nf += f * f
@@ -801,16 +841,16 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_diagonal_blocks", "_alart_curnier")
+_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
 _PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _alart_curnier, _local_solve, _prepare_all3, _csr_to_csc,
-                 _nsgs, _sweep3, False)
+                 _nsgs, _solve_csr, _sweep3, False)
 _COMPILED: list[Kernels] = []
 
 
 def _compile() -> Kernels:
     ns = compile_namespace(globals(), _KERNEL_NAMES)
     return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_diagonal_blocks"], ns["_alart_curnier"],
-                   ns["_local_solve"], ns["_prepare_all3"], ns["_csr_to_csc"], ns["_nsgs"], ns["_sweep3"], True)
+                   ns["_local_solve"], ns["_prepare_all3"], ns["_csr_to_csc"], ns["_nsgs"], ns["_solve_csr"], ns["_sweep3"], True)
 
 
 def kernels(backend: str = "auto") -> Kernels:
@@ -835,6 +875,7 @@ def _warm_up(k: Kernels) -> None:
     k.nsgs(indptr, indices, data, Wd, P, np.array([-1.0, 1.0, 0.0]), mu, np.zeros(3), np.empty(3), order, 1.0, 1e-8,
            10, 5, 1.0)
     k.sweep(indptr, indices, data, Wd, mu, np.zeros(3), np.array([-1.0, 1.0, 0.0]), order, 1.0)
+    k.solve_csr(indptr, indices, data, np.array([-1.0, 1.0, 0.0]), mu, 3, np.zeros(3), False, 1.0, 1e-8, 10, 5)
     k.error(np.zeros(3), np.ones(3), mu, 3, 1.0)
 
 

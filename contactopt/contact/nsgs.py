@@ -9,16 +9,21 @@ fallback; local error <= 1e-14), and ``u = W r + q`` is updated at once, so the 
 new impulse. Without friction this is projected Gauss--Seidel on the LCP.
 
 Stopping: contactopt's Siconos-scaled error (:meth:`ContactProblem.error`'s
-formula, evaluated by the compiled :func:`._kernels._error`, from ``r`` with
-``u`` recomputed) is evaluated every ``check_every`` sweeps and after the
-last; ``solved`` when it is <= ``tol``, else ``max_iter``.
+formula, evaluated by the compiled :func:`._kernels._error`) is evaluated
+every ``check_every`` sweeps; a value <= ``tol``, and the value after the last
+sweep, is re-evaluated with ``u = W r + q`` recomputed (free of the round-off
+of the incremental updates), and that value decides: ``solved`` when it is <=
+``tol``, else ``max_iter``.
 
-Set-up and loop: W's CSC arrays are built from its CSR arrays by a kernel
-(:func:`._kernels._csr_to_csc`), the diagonal blocks extracted and, for m = 3,
-prepared once (:func:`._kernels._prepare_all3`: each block and its inverse);
-with the natural or reversed order the whole sweep / check loop is one kernel
-call (:func:`._kernels._nsgs`), so that a small problem is not dominated by
-Python calls; the random order reshuffles in Python between sweeps.
+With the natural or reversed order the whole solve is one kernel call
+(:func:`._kernels._solve_csr`), so that a small problem is not dominated by
+Python calls: the error of the start (a start within ``tol`` returns without
+set-up); W's CSC arrays from its CSR arrays (:func:`._kernels._csr_to_csc`),
+the diagonal blocks and, for m = 3, their preparation once
+(:func:`._kernels._prepare_all3`: each block, its inverse, the Alart--Curnier
+parameters); then sweeps, the error checked on the incrementally updated
+``u`` and confirmed on ``u = W r + q`` recomputed (:func:`._kernels._nsgs`).
+The random order reshuffles in Python between sweeps.
 """
 
 from __future__ import annotations
@@ -78,23 +83,19 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
     cap = MAX_ITER if max_iter is None else int(max_iter)
     m, nc = problem.m, problem.n_contacts
     W = problem.W
-    indptr, indices, data = k.csr_to_csc(np.asarray(W.indptr, dtype=np.int64), np.asarray(W.indices, dtype=np.int64),
-                                         np.asarray(W.data, dtype=float), problem.n)
-    Wd = k.diagonal_blocks(indptr, indices, data, m)
-    P = k.prepare3(Wd) if m == 3 else np.zeros((nc, 0))
+    w_indptr, w_indices = np.asarray(W.indptr, dtype=np.int64), np.asarray(W.indices, dtype=np.int64)
+    w_data = np.asarray(W.data, dtype=float)
     r = np.zeros(problem.n) if warm_start is None else np.array(warm_start, dtype=float)
-    u = np.empty(problem.n)
     q = np.ascontiguousarray(problem.q, dtype=float)
     mu = np.ascontiguousarray(problem.mu, dtype=float)
-    order = np.arange(nc, dtype=np.int64)
-    if order_name == "reversed":
-        order = order[::-1].copy()
-    q_norm = float(np.linalg.norm(q))
     if order_name != "random":
-        sweeps, err, dmax = k.nsgs(indptr, indices, data, Wd, P, q, mu, r, u, order, omega, float(tol), cap, check,
-                                   q_norm)
+        sweeps, err, dmax = k.solve_csr(w_indptr, w_indices, w_data, q, mu, m, r, order_name == "reversed", omega,
+                                        float(tol), cap, check)
         sweeps, err, dmax = int(sweeps), float(err), float(dmax)
     else:
+        indptr, indices, data = k.csr_to_csc(w_indptr, w_indices, w_data, problem.n)
+        Wd = k.diagonal_blocks(indptr, indices, data, m)
+        q_norm = float(np.linalg.norm(q))
         rng = np.random.default_rng(int(options.get("seed", 0)))
         u = np.asarray(W @ r + q)
         err = k.error(r, u, mu, m, q_norm)
