@@ -875,7 +875,9 @@ def _warm_up(k: Kernels) -> None:
     k.nsgs(indptr, indices, data, Wd, P, np.array([-1.0, 1.0, 0.0]), mu, np.zeros(3), np.empty(3), order, 1.0, 1e-8,
            10, 5, 1.0)
     k.sweep(indptr, indices, data, Wd, mu, np.zeros(3), np.array([-1.0, 1.0, 0.0]), order, 1.0)
-    k.solve_csr(indptr, indices, data, np.array([-1.0, 1.0, 0.0]), mu, 3, np.zeros(3), False, 1.0, 1e-8, 10, 5)
+    for itype in (np.int32, np.int64):  # scipy's CSR index types
+        k.solve_csr(np.arange(4, dtype=itype), np.arange(3, dtype=itype), np.ones(3), np.array([-1.0, 1.0, 0.0]), mu,
+                    3, np.zeros(3), False, 1.0, 1e-8, 10, 5)
     k.error(np.zeros(3), np.ones(3), mu, 3, 1.0)
 
 

@@ -83,8 +83,9 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
     cap = MAX_ITER if max_iter is None else int(max_iter)
     m, nc = problem.m, problem.n_contacts
     W = problem.W
-    w_indptr, w_indices = np.asarray(W.indptr, dtype=np.int64), np.asarray(W.indices, dtype=np.int64)
-    w_data = np.asarray(W.data, dtype=float)
+    w_indptr, w_indices, w_data = W.indptr, W.indices, np.asarray(W.data, dtype=float)
+    if w_indptr.dtype != np.int32 or w_indices.dtype != np.int32:  # the kernels are compiled for int32, int64
+        w_indptr, w_indices = w_indptr.astype(np.int64), w_indices.astype(np.int64)
     r = np.zeros(problem.n) if warm_start is None else np.array(warm_start, dtype=float)
     q = np.ascontiguousarray(problem.q, dtype=float)
     mu = np.ascontiguousarray(problem.mu, dtype=float)
