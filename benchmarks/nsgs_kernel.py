@@ -81,7 +81,11 @@ def totals(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "ratio": t_co / t_si if t_si > 0 else None, "speedup": t_si / t_co if t_co > 0 else None,
             "contactopt_ns_per_contact_sweep": 1e9 * t_co / cs_co if cs_co else None,
             "siconos_ns_per_contact_sweep": 1e9 * t_si / cs_si if cs_si else None,
-            "all_errors_met": all(r["contactopt_error"] <= max(cd_fclib.TOL, r["siconos_error"]) for r in both)}
+            "all_errors_met": all(r["contactopt_error"] <= max(cd_fclib.TOL, r["siconos_error"]) for r in both),
+            "errors_not_met": [{"file": r["file"], "contactopt_error": r["contactopt_error"],
+                                "siconos_error": r["siconos_error"], "contactopt_status": r["contactopt_status"],
+                                "siconos_status": r["siconos_status"]}
+                               for r in both if not r["contactopt_error"] <= max(cd_fclib.TOL, r["siconos_error"])]}
 
 
 def run(dirs: list[Path], repeat: int, min_contacts: int, budget: float) -> dict[str, Any]:
