@@ -219,9 +219,11 @@ def _scan3(W: np.ndarray, q: np.ndarray, mu: float, n_angles: int, best: np.ndar
     return best_err
 
 
-def _ac_residual3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float, r2: float, rho_n: float,
+def _ac_residual3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float,
+                  r2: float, rho_n: float,
                   rho_t: float) -> tuple[float, float, float]:
-    """Alart--Curnier function ``F`` of one 3D contact at ``r = (r0, r1, r2)`` (module docstring)."""
+    """Alart--Curnier function ``F`` of contact ``a`` (block from the prepared ``P``, :func:`_prepare3`; its
+    ``q = (q0, q1, q2)``) at ``r = (r0, r1, r2)`` (module docstring)."""
     u0 = P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2 + q0
     u1 = P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2 + q1
     u2 = P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2 + q2
@@ -238,9 +240,11 @@ def _ac_residual3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: fl
     return f0, r1 - b * z1 / nz, r2 - b * z2 / nz
 
 
-def _ac_jacobian3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float, r2: float, rho_n: float,
+def _ac_jacobian3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float,
+                  r2: float, rho_n: float,
                   rho_t: float, J: np.ndarray) -> None:
-    """A generalised Jacobian ``J = A + B W`` of :func:`_ac_residual3` at ``r`` (module docstring)."""
+    """A generalised Jacobian ``J = A + B W`` of :func:`_ac_residual3` at ``r``, into the 3x3 ``J`` (module
+    docstring)."""
     u0 = P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2 + q0
     u1 = P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2 + q1
     u2 = P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2 + q2
@@ -297,8 +301,10 @@ def _solve3(A: np.ndarray, b0: float, b1: float, b2: float) -> tuple[float, floa
     return x0, x1, x2, True
 
 
-def _local_error3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float, r2: float) -> float:
-    """:func:`_local_error` of the 3D reaction ``(r0, r1, r2)``, without temporaries."""
+def _local_error3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float,
+                  r2: float) -> float:
+    """:func:`_local_error` of the reaction ``(r0, r1, r2)`` of contact ``a`` (block from the prepared ``P``,
+    its ``q = (q0, q1, q2)``), without temporaries."""
     u0 = P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2 + q0
     u1 = P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2 + q1
     u2 = P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2 + q2
@@ -321,8 +327,10 @@ def _local_error3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: fl
     return nf / den if den > 0.0 else nf
 
 
-def _ac_newton3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r: np.ndarray, J: np.ndarray) -> None:
-    """Semismooth Newton on the Alart--Curnier function of one 3D contact, in place on ``r`` (``J`` a 3x3
+def _ac_newton3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r: np.ndarray,
+                J: np.ndarray) -> None:
+    """Semismooth Newton on the Alart--Curnier function of contact ``a`` (block and ``rho_n``, ``rho_t`` from
+    the prepared ``P``; its ``q = (q0, q1, q2)``), in place on ``r`` (``J`` a 3x3
     work array), with a backtracking (Armijo) line search on ``1/2 ||F||^2``; stops after
     :data:`NEWTON_STEPS` steps, at round-off (:data:`NEWTON_RTOL`), or when a step is singular or the
     line search fails (module docstring)."""
