@@ -101,7 +101,7 @@ NEWTON_STEPS = 30
 """Most semismooth Newton steps of the 3D local solver before it falls back to the angle search."""
 NEWTON_RTOL = 1e-15
 """The local Newton stops when ``||F||`` is below this times the scale of ``r`` (``||r||_1``, ``||q||_1 / W_nn``)."""
-NP3 = 21
+NP3 = 22
 """Per-contact numbers of a prepared 3D block (:func:`_prepare3`)."""
 LINE_SEARCH_STEPS = 12
 """Most step halvings of its line search."""
@@ -365,7 +365,8 @@ def _prepare3(W: np.ndarray, P: np.ndarray) -> None:
     """Per-contact data of a 3D block ``W`` into ``P`` (length :data:`NP3`): ``W`` row by row (0..8), its
     inverse (9..17, Cramer's rule once), 1.0 at 18 when ``W`` is invertible (:func:`_solve3`'s test) and
     ``W_nn > 0``, else 0.0; the Alart--Curnier parameters ``rho_n = 1 / W_nn``, ``rho_t = 2 / (W_t1t1 +
-    W_t2t2)`` (19, 20)."""
+    W_t2t2)`` (19, 20); 0.0 at 21 (set to 1.0 by :func:`_mark_patterns3` when the contact's three columns
+    of W share one row pattern)."""
     for i in range(3):
         for j in range(3):
             P[3 * i + j] = W[i, j]
@@ -380,6 +381,7 @@ def _prepare3(W: np.ndarray, P: np.ndarray) -> None:
     wt = 0.5 * (W[1, 1] + W[2, 2])
     P[19] = rho_n
     P[20] = 1.0 / wt if wt > 0.0 else rho_n
+    P[21] = 0.0
     if not (det * det > 1e-26 * size2 and W[0, 0] > 0.0):
         for k in range(9, 19):
             P[k] = 0.0
@@ -399,6 +401,22 @@ def _prepare_all3(Wd: np.ndarray) -> np.ndarray:
     for a in range(Wd.shape[0]):
         _prepare3(Wd[a], P[a])
     return P
+
+
+def _mark_patterns3(indptr: np.ndarray, indices: np.ndarray, P: np.ndarray) -> None:
+    """``P[a, 21] = 1.0`` for every contact whose three CSC columns of W have the same rows (the usual block
+    structure), so that :func:`_sweep3` updates ``u`` by the three at once."""
+    for a in range(P.shape[0]):
+        c = 3 * a
+        n = indptr[c + 1] - indptr[c]
+        same = indptr[c + 2] - indptr[c + 1] == n and indptr[c + 3] - indptr[c + 2] == n
+        if same:
+            for k in range(n):
+                i = indices[indptr[c] + k]
+                if indices[indptr[c + 1] + k] != i or indices[indptr[c + 2] + k] != i:
+                    same = False
+                    break
+        P[a, 21] = 1.0 if same else 0.0
 
 
 def _stick3(P: np.ndarray, a: int, q0: float, q1: float, q2: float) -> tuple[float, float, float]:
@@ -577,7 +595,15 @@ def _sweep3(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nd
                 (1.0 - omega) * r2 + omega * x2
             y = _project(ra, mu[a])
             x0, x1, x2 = y[0], y[1], y[2]
-        d = x0 - r0
+        d0, d1, d2 = x0 - r0, x1 - r1, x2 - r2
+        if P[a, 21] != 0.0 and ((d0 != 0.0) + (d1 != 0.0) + (d2 != 0.0)) >= 2:  # one pass over the 3 columns
+            p0, p1, p2 = indptr[base], indptr[base + 1], indptr[base + 2]
+            for k in range(p1 - p0):
+                u[indices[p0 + k]] += data[p0 + k] * d0 + data[p1 + k] * d1 + data[p2 + k] * d2
+            r[base], r[base + 1], r[base + 2] = x0, x1, x2
+            dmax = max(dmax, abs(d0), abs(d1), abs(d2))
+            continue
+        d = d0
         if d != 0.0:
             for p in range(indptr[base], indptr[base + 1]):
                 u[indices[p]] += data[p] * d
@@ -708,7 +734,8 @@ def _solve_csr(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, q: np.
                check: int) -> tuple[int, float, float]:
     """The whole fixed-order NSGS solve from W's CSR arrays in one call, in place on ``r``: the error of the
     start first (``u = W r + q`` by rows; a start already within ``tol`` returns at once, without set-up),
-    then :func:`_csr_to_csc`, :func:`_diagonal_blocks`, :func:`_prepare_all3` (m = 3) and :func:`_nsgs`.
+    then :func:`_csr_to_csc`, :func:`_diagonal_blocks`, :func:`_prepare_all3` and :func:`_mark_patterns3`
+    (m = 3) and :func:`_nsgs`.
     Returns (sweeps, error, last max |dr|)."""
     n = q.shape[0]
     nc = n // m
@@ -727,7 +754,11 @@ def _solve_csr(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, q: np.
         return 0, err, 0.0
     cptr, rows, vals = _csr_to_csc(indptr, indices, data, n)
     Wd = _diagonal_blocks(cptr, rows, vals, m)
-    P = _prepare_all3(Wd) if m == 3 else np.zeros((nc, 0))
+    if m == 3:
+        P = _prepare_all3(Wd)
+        _mark_patterns3(cptr, rows, P)
+    else:
+        P = np.zeros((nc, 0))
     order = np.empty(nc, dtype=np.int64)
     for a in range(nc):
         order[a] = nc - 1 - a if reverse else a
@@ -849,7 +880,7 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
+_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_mark_patterns3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
 _PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _alart_curnier, _local_solve, _prepare_all3, _csr_to_csc,
                  _nsgs, _solve_csr, _sweep3, False)
 _COMPILED: list[Kernels] = []
