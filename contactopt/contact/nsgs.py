@@ -9,9 +9,21 @@ fallback; local error <= 1e-14), and ``u = W r + q`` is updated at once, so the 
 new impulse. Without friction this is projected Gauss--Seidel on the LCP.
 
 Stopping: contactopt's Siconos-scaled error (:meth:`ContactProblem.error`'s
-formula, evaluated by the compiled :func:`._kernels._error`, from ``r`` with
-``u`` recomputed) is evaluated every ``check_every`` sweeps (run in one
-kernel call) and after the last; ``solved`` when it is <= ``tol``, else ``max_iter``.
+formula, evaluated by the compiled :func:`._kernels._error`) is evaluated
+every ``check_every`` sweeps; a value <= ``tol``, and the value after the last
+sweep, is re-evaluated with ``u = W r + q`` recomputed (free of the round-off
+of the incremental updates), and that value decides: ``solved`` when it is <=
+``tol``, else ``max_iter``.
+
+With the natural or reversed order the whole solve is one kernel call
+(:func:`._kernels._solve_csr`), so that a small problem is not dominated by
+Python calls: the error of the start (a start within ``tol`` returns without
+set-up); W's CSC arrays from its CSR arrays (:func:`._kernels._csr_to_csc`),
+the diagonal blocks and, for m = 3, their preparation once
+(:func:`._kernels._prepare_all3`: each block, its inverse, the Alart--Curnier
+parameters); then sweeps, the error checked on the incrementally updated
+``u`` and confirmed on ``u = W r + q`` recomputed (:func:`._kernels._nsgs`).
+The random order reshuffles in Python between sweeps.
 """
 
 from __future__ import annotations
@@ -70,31 +82,33 @@ def solve(problem: ContactProblem, tol: float, max_iter: int | None, warm_start:
     k = kernels(str(options.get("backend", "auto")))
     cap = MAX_ITER if max_iter is None else int(max_iter)
     m, nc = problem.m, problem.n_contacts
-    Wc = problem.W.tocsc()
-    Wc.sort_indices()
-    indptr, indices, data = (np.ascontiguousarray(Wc.indptr, dtype=np.int64),
-                             np.ascontiguousarray(Wc.indices, dtype=np.int64), np.ascontiguousarray(Wc.data))
-    Wd = k.diagonal_blocks(indptr, indices, data, m)
+    W = problem.W
+    w_indptr, w_indices, w_data = W.indptr, W.indices, np.asarray(W.data, dtype=float)
+    if w_indptr.dtype != np.int32 or w_indices.dtype != np.int32:  # the kernels are compiled for int32, int64
+        w_indptr, w_indices = w_indptr.astype(np.int64), w_indices.astype(np.int64)
     r = np.zeros(problem.n) if warm_start is None else np.array(warm_start, dtype=float)
-    u = np.asarray(problem.W @ r + problem.q)
-    rng = np.random.default_rng(int(options.get("seed", 0))) if order_name == "random" else None
-    order = np.arange(nc, dtype=np.int64)
-    if order_name == "reversed":
-        order = order[::-1].copy()
-    q_norm = float(np.linalg.norm(problem.q))
-    err = k.error(r, u, problem.mu, m, q_norm)
-    sweeps, dmax = 0, 0.0
-    while err > tol and sweeps < cap:
-        n = min(check - sweeps % check, cap - sweeps)  # sweeps up to the next error evaluation
-        if rng is not None:
+    q = np.ascontiguousarray(problem.q, dtype=float)
+    mu = np.ascontiguousarray(problem.mu, dtype=float)
+    if order_name != "random":
+        sweeps, err, dmax = k.solve_csr(w_indptr, w_indices, w_data, q, mu, m, r, order_name == "reversed", omega,
+                                        float(tol), cap, check)
+        sweeps, err, dmax = int(sweeps), float(err), float(dmax)
+    else:
+        indptr, indices, data = k.csr_to_csc(w_indptr, w_indices, w_data, problem.n)
+        Wd = k.diagonal_blocks(indptr, indices, data, m)
+        q_norm = float(np.linalg.norm(q))
+        rng = np.random.default_rng(int(options.get("seed", 0)))
+        u = np.asarray(W @ r + q)
+        err = k.error(r, u, mu, m, q_norm)
+        sweeps, dmax = 0, 0.0
+        while err > tol and sweeps < cap:
+            n = min(check - sweeps % check, cap - sweeps)  # sweeps up to the next error evaluation
             for _ in range(n):
                 order = rng.permutation(nc).astype(np.int64)
-                dmax = float(k.sweep(indptr, indices, data, Wd, problem.mu, r, u, order, omega))
-        else:
-            dmax = float(k.sweeps(indptr, indices, data, Wd, problem.mu, r, u, order, omega, n))
-        sweeps += n
-        u = np.asarray(problem.W @ r + problem.q)  # drop the round-off of the incremental updates
-        err = k.error(r, u, problem.mu, m, q_norm)
+                dmax = float(k.sweep(indptr, indices, data, Wd, mu, r, u, order, omega))
+            sweeps += n
+            u = np.asarray(W @ r + q)  # drop the round-off of the incremental updates
+            err = k.error(r, u, mu, m, q_norm)
     status = Status.SOLVED if err <= tol else Status.MAX_ITER
     msg = (f"NSGS: error {err:.2e} after {sweeps} sweeps" if status is Status.SOLVED
            else f"NSGS: error {err:.2e} > tol {tol:g} after {sweeps} sweeps (max_iter)")
