@@ -8,7 +8,9 @@ picks some; results to ``benchmarks/results/cd_biaxial.json``):
     paper's material, ``--n`` to change) with ``engine="cd"`` and the
     protocol's stopping rule: steps, NSGS sweeps per step (median, mean, max),
     ns per contact-sweep (solve time over the sum of sweeps times contacts)
-    and the time split detection / assembly / solve / update.
+    and the time split detection / assembly / solve / update. With
+    ``--checkpoint FILE`` the run writes a checkpoint every 500 steps (the
+    per-step records inside it) and a rerun resumes it.
 ``lmgc90``
     The protocol of the LMGC90 run in ``../shared/data/peers/lmgc90_2d_N1000``
     (its ``summary.json``): 1000 disks, radii [3.7, 7.5] mm, density 2650,
@@ -74,8 +76,11 @@ def _recorder(per_step: list[dict[str, float]]):  # type: ignore[no-untyped-def]
     def record(state: Any) -> None:
         last = state.cd_last
         res = last.result
-        per_step.append({"contacts": float(last.network.n_contacts), "sweeps": float(res.iterations if res else 0),
-                         "solved": bool(res is None or res.status.value == "solved"), **last.seconds})
+        row = {"contacts": float(last.network.n_contacts), "sweeps": float(res.iterations if res else 0),
+               "solved": bool(res is None or res.status.value == "solved"), **last.seconds}
+        per_step.append(row)
+        if "cd_bench_steps" in state.meta:  # kept in the checkpoint, so that a resumed run has them all
+            state.meta["cd_bench_steps"].append(row)
     return record
 
 
@@ -89,17 +94,29 @@ def _progress(label: str):  # type: ignore[no-untyped-def]
     return show
 
 
-def part_paper(n: int, seed: int) -> dict[str, Any]:
+def part_paper(n: int, seed: int, checkpoint: Path | None) -> dict[str, Any]:
     from contactopt.md.protocols import BiaxialCompression, generate
 
     proto = BiaxialCompression(n=n)
+    resume = checkpoint is not None and checkpoint.is_file()
     per_step: list[dict[str, float]] = []
+    record = _recorder(per_step)
+
+    def snap(state: Any) -> None:
+        if checkpoint is not None and "cd_bench_steps" not in state.meta:
+            state.meta["cd_bench_steps"] = []
+        record(state)
+
     t0 = time.perf_counter()
     res = generate(proto, seed, engine="cd", callback=_progress("paper"), progress_every=250, snapshot_every=1,
-                   on_snapshot=_recorder(per_step))
-    out = _stats(per_step, time.perf_counter() - t0)
+                   on_snapshot=snap, checkpoint=checkpoint, checkpoint_every=500 if checkpoint else 0,
+                   resume=resume)
+    if res.status in ("interrupted", "stopped"):
+        raise SystemExit(f"paper: {res.status} at step {res.state.step}; rerun with the same --checkpoint to resume")
+    rows = res.state.meta.get("cd_bench_steps", per_step)
+    out = _stats(rows, time.perf_counter() - t0)
     out.update(n=n, seed=seed, status=res.status, check=res.check.describe(), dt=res.state.dt,
-               tol=res.state.cd_tol, e_n=proto.e_n, n_contacts=res.network.n_contacts)
+               tol=res.state.cd_tol, e_n=proto.e_n, n_contacts=res.network.n_contacts, resumed=resume)
     return out
 
 
@@ -198,6 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sample", type=int, default=8, help="3D step problems timed against Siconos")
     ap.add_argument("--repeat", type=int, default=3, help="most runs of a 3D timing (the best is kept)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--checkpoint", default=None, help="paper part: checkpoint file; an existing one is resumed")
     ap.add_argument("--out", default=str(RESULTS))
     args = ap.parse_args(argv)
     parts = [p for p in args.parts.split(",") if p]
@@ -215,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
     for part in parts:
         print(f"== {part}", flush=True)
         if part == "paper":
-            data["paper"] = part_paper(args.n, args.seed)
+            data["paper"] = part_paper(args.n, args.seed, Path(args.checkpoint) if args.checkpoint else None)
         elif part == "lmgc90":
             data["lmgc90"] = part_lmgc90(args.n_lmgc90, args.seed, args.max_steps)
         elif part == "3d":
