@@ -126,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
                    on_snapshot=write_snapshot if args.snapshot_every else None)
     if snap_dir is not None:
         for net in res.records:
-            cio.write(net, snap_dir / f"{args.protocol}-record-{int(net.meta['md_step'] if 'md_step' in net.meta else net.meta['cd_step']):09d}.npz")
+            step = int(net.meta["md_step"] if "md_step" in net.meta else net.meta["cd_step"])
+            cio.write(net, snap_dir / f"{args.protocol}-record-{step:09d}.npz")
     out = args.out or f"{args.protocol}-{args.engine}-seed{args.seed}.npz"
     written = cio.write(res.network, out)
     net, chk = res.network, res.check

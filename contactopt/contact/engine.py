@@ -144,14 +144,15 @@ def moreau_jean_step(state: MDState) -> StepResult:
     """Advance ``state`` by one Moreau--Jean step in place (module docstring); return the step.
 
     The solver settings are the state's ``cd_theta``, ``cd_method``,
-    ``cd_tol`` and ``cd_max_iter``; ``state.meta["cd_dump"] = {"dir": ..., "every": k}``
-    writes the step problem of every k-th step as an FCLIB file.
+    ``cd_tol``, ``cd_max_iter`` and ``cd_e_n``; ``state.meta["cd_dump"] = {"dir": ..., "every": k}``
+    writes the step problem of every k-th step as an FCLIB file (global form).
     """
     fr = _friction(state)
     net = step_network(state)
-    res = cd_step(net, state.dt, mu=state.law_pp.mu, mu_wall=state.law_pw.mu, theta=state.cd_theta,
-                  e_n=state.law_pp.e_n if state.cd_e_n is None else state.cd_e_n, method=state.cd_method, tol=state.cd_tol,
-                  max_iter=state.cd_max_iter or None, warm=(state.cd_pairs, state.cd_impulse))
+    e_n = state.law_pp.e_n if state.cd_e_n is None else state.cd_e_n
+    res = cd_step(net, state.dt, mu=state.law_pp.mu, mu_wall=state.law_pw.mu, theta=state.cd_theta, e_n=e_n,
+                  method=state.cd_method, tol=state.cd_tol, max_iter=state.cd_max_iter or None,
+                  warm=(state.cd_pairs, state.cd_impulse))
     out = res.network
     h = state.dt
     v_old, w_old = state.v.copy(), state.w.copy()
@@ -173,7 +174,7 @@ def moreau_jean_step(state: MDState) -> StepResult:
     if dump and (state.step + 1) % int(dump.get("every", 1)) == 0 and res.result is not None:
         path = os.path.join(dump["dir"], f"step_{state.step + 1:08d}.hdf5")
         os.makedirs(dump["dir"], exist_ok=True)
-        write_fclib(res.problem, path, form=dump.get("form", "global"))
+        write_fclib(res.problem, path, form="global")
     return res
 
 
