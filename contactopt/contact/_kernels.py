@@ -624,36 +624,107 @@ def _sweep3(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.nd
     return dmax
 
 
+def _project2(x0: float, x1: float, mu: float) -> tuple[float, float]:
+    """:func:`_project` of one 2D reaction, on scalars (the same operations)."""
+    nt = np.sqrt(x1 * x1)
+    if nt <= mu * x0 and x0 >= 0.0:
+        return x0, x1
+    if mu * nt <= -x0:
+        return 0.0, 0.0
+    s = (x0 + mu * nt) / (1.0 + mu * mu)
+    return s, (x1 * mu * s / nt if nt > 0.0 else 0.0)
+
+
+def _local_error2(W: np.ndarray, q0: float, q1: float, mu: float, r0: float, r1: float) -> float:
+    """:func:`_local_error` of one 2D reaction, on scalars (the same operations)."""
+    u0 = q0 + W[0, 0] * r0 + W[0, 1] * r1
+    u1 = q1 + W[1, 0] * r0 + W[1, 1] * r1
+    p0, p1 = _project2(r0 - (u0 + mu * np.sqrt(u1 * u1)), r1 - u1, mu)
+    f0, f1 = r0 - p0, r1 - p1
+    den = max(np.sqrt(q0 * q0 + q1 * q1), np.sqrt(r0 * r0 + r1 * r1), np.sqrt(u0 * u0 + u1 * u1))
+    nf = np.sqrt(f0 * f0 + f1 * f1)
+    return nf / den if den > 0.0 else nf
+
+
+def _local2(W: np.ndarray, q0: float, q1: float, mu: float, r0: float, r1: float) -> tuple[float, float]:
+    """The m = 2 branch of :func:`_local_solve` on scalars, without allocation: separation, the sticking
+    solve (:func:`_solve_small`'s pivoting and singularity test), sliding along ``e = +-1``, else the best
+    candidate by local error."""
+    if q0 >= 0.0:
+        return 0.0, 0.0
+    a00, a01, a10, a11, b0, b1 = W[0, 0], W[0, 1], W[1, 0], W[1, 1], -q0, -q1
+    scale = max(max(abs(a00), abs(a01)), max(abs(a10), abs(a11)))
+    ok = scale > 0.0
+    if ok and abs(a10) > abs(a00):
+        a00, a01, a10, a11, b0, b1 = a10, a11, a00, a01, b1, b0
+    if ok and abs(a00) <= 1e-13 * scale:
+        ok = False
+    x0 = x1 = 0.0
+    if ok:
+        f = a10 / a00
+        a11 -= f * a01
+        b1 -= f * b0
+        if abs(a11) <= 1e-13 * scale:
+            ok = False
+        else:
+            x1 = b1 / a11
+            x0 = (b0 - a01 * x1) / a00
+            if x0 >= 0.0 and np.sqrt(0.0 + x1 * x1) <= mu * x0:
+                return x0, x1
+    best0, best1 = r0, r1
+    best_err = _local_error2(W, q0, q1, mu, r0, r1)
+    for e in (1.0, -1.0):
+        den = W[0, 0] + mu * e * W[0, 1]
+        if den > 0.0:
+            c0 = -q0 / den
+            c1 = mu * e * c0
+            ut = W[1, 0] * c0 + W[1, 1] * c1 + q1
+            if e * ut <= 0.0:
+                return c0, c1
+            err = _local_error2(W, q0, q1, mu, c0, c1)
+            if err < best_err:
+                best_err, best0, best1 = err, c0, c1
+    if ok:
+        p0, p1 = _project2(x0, x1, mu)
+        if _local_error2(W, q0, q1, mu, p0, p1) < best_err:
+            best0, best1 = p0, p1
+    return best0, best1
+
+
 def _sweep(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndarray, mu: np.ndarray,
            r: np.ndarray, u: np.ndarray, order: np.ndarray, omega: float) -> float:
-    """One Gauss--Seidel sweep over ``order``, in place on ``r`` and ``u``; returns max |dr| (module docstring)."""
+    """One Gauss--Seidel sweep over ``order``, in place on ``r`` and ``u``; returns max |dr| (module docstring).
+
+    m = 1 and 2 are scalar code (:func:`_local2`, the answers of :func:`_local_solve`); m = 3 is :func:`_sweep3`.
+    """
     m = Wd.shape[1]
     if m == 3:
         return _sweep3(indptr, indices, data, Wd, _prepare_all3(Wd), mu, r, u, order, omega)
     dmax = 0.0
-    ra = np.empty(m)
-    qa = np.empty(m)
-    x = np.empty(m)
     for a in order:
         base = a * m
         Wa = Wd[a]
-        for i in range(m):
-            ra[i] = r[base + i]
-        for i in range(m):
-            s = u[base + i]
-            for j in range(m):
-                s -= Wa[i, j] * ra[j]
-            qa[i] = s
-        x = _local_solve(Wa, qa, mu[a], ra)
-        if omega != 1.0:
-            x = _project((1.0 - omega) * ra + omega * x, mu[a])
+        r0 = r[base]
+        r1 = r[base + 1] if m == 2 else 0.0
+        if m == 1:
+            q0 = u[base] - Wa[0, 0] * r0
+            x0 = -q0 / Wa[0, 0] if q0 < 0.0 and Wa[0, 0] > 0.0 else 0.0
+            if omega != 1.0:
+                x0 = max((1.0 - omega) * r0 + omega * x0, 0.0)
+            x1 = 0.0
+        else:
+            q0 = u[base] - Wa[0, 0] * r0 - Wa[0, 1] * r1
+            q1 = u[base + 1] - Wa[1, 0] * r0 - Wa[1, 1] * r1
+            x0, x1 = _local2(Wa, q0, q1, mu[a], r0, r1)
+            if omega != 1.0:
+                x0, x1 = _project2((1.0 - omega) * r0 + omega * x0, (1.0 - omega) * r1 + omega * x1, mu[a])
         for k in range(m):
-            dk = x[k] - ra[k]
+            dk = (x0 - r0) if k == 0 else (x1 - r1)
             if dk != 0.0:
                 col = base + k
                 for p in range(indptr[col], indptr[col + 1]):
                     u[indices[p]] += data[p] * dk
-                r[col] = x[k]
+                r[col] = x0 if k == 0 else x1
                 dmax = max(dmax, abs(dk))
     return dmax
 
@@ -880,7 +951,7 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
 
 
-_KERNEL_NAMES = ("_project", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_mark_patterns3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
+_KERNEL_NAMES = ("_project", "_project2", "_local_error2", "_local2", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_mark_patterns3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
 _PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _alart_curnier, _local_solve, _prepare_all3, _csr_to_csc,
                  _nsgs, _solve_csr, _sweep3, False)
 _COMPILED: list[Kernels] = []
