@@ -179,6 +179,25 @@ def test_local_solver_on_random_single_contacts(m, backend):
     assert min(regimes.values()) >= 10, regimes
 
 
+@pytest.mark.parametrize("backend", ["numba", "python"])
+def test_scalar_2d_sweep_gives_the_local_solvers_answers(backend):
+    # one visit of each contact in turn is exactly local_solve's answer for that contact (same operations)
+    rng = np.random.default_rng(3)
+    for seed in range(40 if backend == "numba" else 10):
+        p = random_problem(n_bodies=6, n_contacts=8, m=2, mu=rng.uniform(0.0, 1.5), seed=100 + seed)
+        Wc = p.W.tocsc()
+        Wd = diagonal_blocks(p)
+        r = rng.standard_normal(p.n) * 0.1
+        u = p.W @ r + p.q
+        for a in range(p.n_contacts):
+            ra = r[2 * a:2 * a + 2].copy()
+            qa = u[2 * a:2 * a + 2] - Wd[a] @ ra
+            expect = local_solve(Wd[a], qa, p.mu[a], ra, backend=backend)
+            kernels(backend).sweep(Wc.indptr.astype(np.int64), Wc.indices.astype(np.int64), Wc.data, Wd, p.mu, r, u,
+                                   np.array([a], dtype=np.int64), 1.0)
+            np.testing.assert_allclose(r[2 * a:2 * a + 2], expect, rtol=1e-13, atol=1e-15)
+
+
 @pytest.mark.parametrize("m", [1, 2, 3])
 def test_numba_sweep_equals_the_python_sweep(m):
     p = random_problem(n_bodies=15, n_contacts=30, m=m, mu=0.4, seed=10 + m)
