@@ -42,18 +42,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from dem_samples import DATA, SAMPLES
 
-DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
 RESULTS = Path(__file__).resolve().parent / "results" / "bounds_check.json"
-SAMPLES = {
-    "lammps_2d_N500": "lammps_2d_N500",
-    "lammps_3d_N500": "lammps_3d_N500",
-    "liggghts_3d_N500": "liggghts_3d_N500",
-    "liggghts_walls_3d": "liggghts_walls_3d",
-    "yade_3d_N500": "yade_3d_N500",
-    "yade_vtk_3d": "yade_vtk_3d/vtk",
-    "lmgc90_2d_N1000": "lmgc90_2d_N1000",
-}
 
 
 def run_case(name: str, friction: bool, n_contacts: int, check_tol: float) -> dict[str, Any]:

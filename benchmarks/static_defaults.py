@@ -91,17 +91,9 @@ import traceback
 from pathlib import Path
 from typing import Any
 
-DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
+from dem_samples import DATA, SAMPLES
+
 RESULTS = Path(__file__).resolve().parent / "results" / "static_defaults.json"
-SAMPLES = {
-    "lammps_2d_N500": "lammps_2d_N500",
-    "lammps_3d_N500": "lammps_3d_N500",
-    "liggghts_3d_N500": "liggghts_3d_N500",
-    "liggghts_walls_3d": "liggghts_walls_3d",
-    "lmgc90_2d_N1000": "lmgc90_2d_N1000",
-    "yade_3d_N500": "yade_3d_N500",
-    "yade_vtk_3d": "yade_vtk_3d/vtk",
-}
 QUICK_SAMPLES = ("lammps_2d_N500", "yade_vtk_3d")
 FORMULATIONS = ("nnls", "feasibility", "min_norm", "min_compliance", "nearest")
 METHODS = ("transfer", "transfer_accel", "clarabel", "osqp", "highs", "cvxpy", "scipy_nnls")

@@ -37,12 +37,14 @@ centres. Frictional problems use ``m = d`` columns per contact.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from .bodies import Boundary
 from .errors import NetworkError
 from .network import ContactNetwork
 
@@ -256,15 +258,23 @@ def equilibrium_matrix(network: ContactNetwork, friction: bool = False) -> sp.cs
     return H
 
 
+def _on_dofs(network: ContactNetwork, dofs: DofMap, translation: ArrayLike, rotation: ArrayLike,
+             boundary: Callable[[Boundary, int], float]) -> NDArray[np.float64]:
+    """A vector on the DOFs of ``dofs``: per-particle ``translation`` and ``rotation`` values (the
+    rotation rows only with friction) and ``boundary(body, axis)`` on each loaded boundary DOF."""
+    out = np.zeros(dofs.n_dof)
+    out[dofs.particle_translation.ravel()] = np.ravel(translation)
+    if dofs.particle_rotation is not None:
+        out[dofs.particle_rotation.ravel()] = np.ravel(rotation)
+    for (b, ax), r in _boundary_rows(network, dofs).items():
+        out[r] = boundary(network.boundaries[b - network.n_particles], ax)
+    return out
+
+
 def load_vector(network: ContactNetwork, friction: bool = False) -> NDArray[np.float64]:
     """External load F on the DOFs of :func:`dof_map` (H r + F = 0 at equilibrium)."""
     dofs = dof_map(network, friction)
-    F = np.zeros(dofs.n_dof)
-    F[dofs.particle_translation.ravel()] = network.loads.ravel()
-    if friction and dofs.particle_rotation is not None:
-        F[dofs.particle_rotation.ravel()] = network.torques.ravel()
-    for (b, ax), r in _boundary_rows(network, dofs).items():
-        F[r] = network.boundaries[b - network.n_particles].load[ax]
+    F = _on_dofs(network, dofs, network.loads, network.torques, lambda b, ax: b.load[ax])
     cell = network.cell
     if cell is not None and cell.stress is not None and cell.periodic.any():
         first = int(np.flatnonzero(dofs.kind == KIND_STRAIN)[0])
@@ -283,27 +293,17 @@ def mass_vector(network: ContactNetwork, friction: bool = False) -> NDArray[np.f
     dofs = dof_map(network, friction)
     if np.any(dofs.kind == KIND_STRAIN):
         raise NetworkError("mass_vector: a stress-controlled periodic cell has no inertia; fix the cell for dynamics")
-    M = np.empty(dofs.n_dof)
-    M[dofs.particle_translation.ravel()] = np.repeat(network.masses, network.dim)
-    if friction and dofs.particle_rotation is not None:
-        M[dofs.particle_rotation.ravel()] = np.repeat(network.inertia, dofs.particle_rotation.shape[1])
-    for (b, _ax), r in _boundary_rows(network, dofs).items():
-        M[r] = network.boundaries[b - network.n_particles].mass
-    return M
+    n_rot = dofs.particle_rotation.shape[1] if dofs.particle_rotation is not None else 0
+    return _on_dofs(network, dofs, np.repeat(network.masses, network.dim), np.repeat(network.inertia, n_rot),
+                    lambda b, _ax: b.mass)
 
 
 def velocity_vector(network: ContactNetwork, friction: bool = False) -> NDArray[np.float64]:
     """Generalised velocity ``v`` on the DOFs of :func:`dof_map` (so that ``H^T v`` is the contacts' relative
     velocity): particle velocities, spins with friction, and the current velocity of each loaded boundary
     DOF. Driven boundary DOFs are not unknowns; their imposed velocity enters ``u`` apart (``w``)."""
-    dofs = dof_map(network, friction)
-    v = np.zeros(dofs.n_dof)
-    v[dofs.particle_translation.ravel()] = network.velocities.ravel()
-    if friction and dofs.particle_rotation is not None:
-        v[dofs.particle_rotation.ravel()] = network.spins.ravel()
-    for (b, ax), r in _boundary_rows(network, dofs).items():
-        v[r] = network.boundaries[b - network.n_particles].velocity[ax]
-    return v
+    return _on_dofs(network, dof_map(network, friction), network.velocities, network.spins,
+                    lambda b, ax: b.velocity[ax])
 
 
 def delassus(network: ContactNetwork, friction: bool = False, H: sp.spmatrix | None = None) -> sp.csr_matrix:

@@ -901,7 +901,11 @@ def _execute(todo: list[dict[str, Any]], folder: Path, save: bool, scheduler: An
             return records, "serial", 1
         if not todo:
             return records, "local" if scheduler is None else str(scheduler), 0
-        from distributed import Client, LocalCluster, as_completed
+        try:
+            from distributed import Client, LocalCluster, as_completed
+        except ImportError as exc:
+            raise OptionError("scheduler: a Dask cluster needs the 'distributed' package (pip install "
+                              "'dask[distributed]'); scheduler='serial' (--serial) runs without it") from exc
 
         cluster = client = None
         own = True

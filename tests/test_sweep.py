@@ -10,6 +10,7 @@ import json
 import logging
 import math
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -259,3 +260,18 @@ def test_pooling_leaves_out_unsolved_tasks(tmp_path: Path) -> None:
     (row,) = read_table(tmp_path / "pooled.csv")
     assert row["n_tasks"] == "1" and row["n_unsolved"] == "1"
     assert int(row["n_contacts"]) == res.rows[1]["analyse.n_used"]
+
+
+def test_optional_modules_hidden(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                 capsys: pytest.CaptureFixture[str]) -> None:
+    # without tqdm, pyarrow and distributed: a progress line, no Parquet file, serial runs, a cluster says why not
+    for name in ("tqdm", "pyarrow", "pyarrow.parquet", "distributed"):
+        monkeypatch.setitem(sys.modules, name, None)
+    cfg = tiny()
+    cfg["grid"] = {"library": {"removal": [0.05]}, "solve": {"method": ["clarabel"]}}
+    rep = run_sweep(cfg, tmp_path / "s", scheduler="serial", progress=True)
+    assert rep.ok and len(rep.rows) == 2
+    assert not (tmp_path / "s" / "results.parquet").exists() and (tmp_path / "s" / "results.csv").exists()
+    assert "sweep: 2/2 tasks done, 0 failed" in capsys.readouterr().err
+    with pytest.raises(OptionError, match="needs the 'distributed' package"):
+        run_sweep(tiny(), tmp_path / "c")

@@ -219,11 +219,10 @@ def _scan3(W: np.ndarray, q: np.ndarray, mu: float, n_angles: int, best: np.ndar
     return best_err
 
 
-def _ac_residual3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float,
-                  r2: float, rho_n: float,
-                  rho_t: float) -> tuple[float, float, float]:
-    """Alart--Curnier function ``F`` of contact ``a`` (block from the prepared ``P``, :func:`_prepare3`; its
-    ``q = (q0, q1, q2)``) at ``r = (r0, r1, r2)`` (module docstring)."""
+def _ac_point3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float,
+               r2: float, rho_n: float, rho_t: float) -> tuple[float, float, float, float, float, float, float, float]:
+    """What the Alart--Curnier function and its Jacobian of contact ``a`` share at ``r``: ``u = W r + q``,
+    ``d_n = r_n - rho_n u_n``, ``z_t = r_t - rho_t u_t``, the friction bound ``b = mu max(d_n, 0)`` and ``||z_t||``."""
     u0 = P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2 + q0
     u1 = P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2 + q1
     u2 = P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2 + q2
@@ -232,6 +231,15 @@ def _ac_residual3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: fl
     z2 = r2 - rho_t * u2
     b = mu * dn if dn > 0.0 else 0.0
     nz = np.sqrt(z1 * z1 + z2 * z2)
+    return u0, u1, u2, dn, z1, z2, b, nz
+
+
+def _ac_residual3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: float, r0: float, r1: float,
+                  r2: float, rho_n: float,
+                  rho_t: float) -> tuple[float, float, float]:
+    """Alart--Curnier function ``F`` of contact ``a`` (block from the prepared ``P``, :func:`_prepare3`; its
+    ``q = (q0, q1, q2)``) at ``r = (r0, r1, r2)`` (module docstring)."""
+    u0, u1, u2, dn, z1, z2, b, nz = _ac_point3(P, a, q0, q1, q2, mu, r0, r1, r2, rho_n, rho_t)
     f0 = rho_n * u0 if dn > 0.0 else r0
     if b == 0.0:
         return f0, r1, r2
@@ -245,14 +253,7 @@ def _ac_jacobian3(P: np.ndarray, a: int, q0: float, q1: float, q2: float, mu: fl
                   rho_t: float, J: np.ndarray) -> None:
     """A generalised Jacobian ``J = A + B W`` of :func:`_ac_residual3` at ``r``, into the 3x3 ``J`` (module
     docstring)."""
-    u0 = P[a, 0] * r0 + P[a, 1] * r1 + P[a, 2] * r2 + q0
-    u1 = P[a, 3] * r0 + P[a, 4] * r1 + P[a, 5] * r2 + q1
-    u2 = P[a, 6] * r0 + P[a, 7] * r1 + P[a, 8] * r2 + q2
-    dn = r0 - rho_n * u0
-    z1 = r1 - rho_t * u1
-    z2 = r2 - rho_t * u2
-    b = mu * dn if dn > 0.0 else 0.0
-    nz = np.sqrt(z1 * z1 + z2 * z2)
+    u0, u1, u2, dn, z1, z2, b, nz = _ac_point3(P, a, q0, q1, q2, mu, r0, r1, r2, rho_n, rho_t)
     if dn > 0.0:  # F_n = rho_n u_n
         J[0, 0], J[0, 1], J[0, 2] = rho_n * P[a, 0], rho_n * P[a, 1], rho_n * P[a, 2]
     else:  # F_n = r_n
@@ -951,7 +952,7 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
 
 
-_KERNEL_NAMES = ("_project", "_project2", "_local_error2", "_local2", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_mark_patterns3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
+_KERNEL_NAMES = ("_ac_point3", "_project", "_project2", "_local_error2", "_local2", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_mark_patterns3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
 _PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _alart_curnier, _local_solve, _prepare_all3, _csr_to_csc,
                  _nsgs, _solve_csr, _sweep3, False)
 _COMPILED: list[Kernels] = []
