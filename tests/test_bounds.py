@@ -9,62 +9,35 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from contactopt import ContactNetwork, Wall, library, read
-from contactopt.detect import detect_pairs
+from contactopt import library, read
 from contactopt.errors import OptionError
 from contactopt.static import StaticProblem, Status
 from contactopt.static import bounds as bounds_mod
 from contactopt.static.bounds import force_bounds
 from contactopt.static.highs_ import lp_data
+from contactopt.testing import cases
+from contactopt.testing.cases import loaded_box
 
-
-def rectangle_network(P: float = 2.0, Q: float = 1.0) -> ContactNetwork:
-    """2 x 2 unit disks (weight 1) in a box of side 4: top wall loaded down by P,
-    left wall loaded right by Q, bottom and right walls fixed.
-
-    Frictionless, each vertical line (top wall, 2 disks, floor) carries a from
-    the top wall, a + 1 between the disks and a + 2 on the floor, with a_1 +
-    a_2 = P; each horizontal line carries b on all three contacts, b_1 + b_2 =
-    Q. The admissible set is the rectangle [0, P] x [0, Q] (h = 2, bounded).
-    """
-    pos = np.array([[1.0, 1.0], [1.0, 3.0], [3.0, 1.0], [3.0, 3.0]])
-    walls = [Wall([0, 0], [0, 1], name="bottom"),
-             Wall([0, 4], [0, -1], dofs=("fixed", "loaded"), load=[0, -P], mass=1.0, name="top"),
-             Wall([0, 0], [1, 0], dofs=("loaded", "fixed"), load=[Q, 0], mass=1.0, name="left"),
-             Wall([4, 0], [-1, 0], name="right")]
-    pairs, _ = detect_pairs(pos, np.ones(4), walls, tol=1e-9)
-    return ContactNetwork(pos, np.ones(4), pairs, masses=np.ones(4), boundaries=walls, mu=0.5,
-                          loads=np.tile([0.0, -1.0], (4, 1)))
-
-
-def _rectangle_expected(net: ContactNetwork, P: float, Q: float) -> tuple[np.ndarray, np.ndarray]:
-    lo, hi = np.zeros(net.n_contacts), np.zeros(net.n_contacts)
-    n_p = net.n_particles
-    for a, i in enumerate(net.pairs[:, 0]):
-        vertical = abs(net.normals[a, 1]) > 0.5
-        if not vertical:
-            lo[a], hi[a] = 0.0, Q
-            continue
-        if i >= n_p:  # wall contact: floor (below, +2) or top wall (above, +0)
-            extra = 2.0 if net.boundaries[i - n_p].name == "bottom" else 0.0
-        else:
-            extra = 1.0
-        lo[a], hi[a] = extra, P + extra
-    return lo, hi
+LOADED_BOX = cases.get("loaded_box-frictionless")
+"""2 x 2 disks in a box with a loaded lid (P) and left wall (Q): the admissible set is the rectangle
+[0, P] x [0, Q] of the two load splits, h = 2, every bound in closed form (its Case.derivation)."""
 
 
 def test_disk_in_corner_is_determinate():
-    lo, hi = force_bounds(library.disk_in_corner(), friction=False)
-    np.testing.assert_allclose(lo, 2 ** -0.5, atol=1e-9)
-    np.testing.assert_allclose(hi, 2 ** -0.5, atol=1e-9)
+    case = cases.get("disk_in_corner-frictionless")
+    lo_x, hi_x = case.expected_bounds()
+    np.testing.assert_allclose(lo_x, 2 ** -0.5, rtol=1e-15)
+    lo, hi = force_bounds(case.network(), friction=False)
+    np.testing.assert_allclose(lo, lo_x, atol=1e-9)
+    np.testing.assert_allclose(hi, hi_x, atol=1e-9)
 
 
+@pytest.mark.parametrize("P,Q", [(2.0, 1.0), (3.0, 0.5)])
 @pytest.mark.parametrize("method", ["highs", "clarabel"])
-def test_rectangle_bounds_by_hand(method):
-    P, Q = 2.0, 1.0
-    net = rectangle_network(P, Q)
+def test_rectangle_bounds_by_hand(method, P, Q):
+    net = loaded_box(P, Q)
     b = force_bounds(net, method=method, friction=False)
-    lo_x, hi_x = _rectangle_expected(net, P, Q)
+    lo_x, hi_x = LOADED_BOX.expected_bounds(net)
     tol = 1e-9 if method == "highs" else 1e-6
     np.testing.assert_allclose(b.lo, lo_x, atol=tol * 10)
     np.testing.assert_allclose(b.hi, hi_x, atol=tol * 10)
@@ -217,7 +190,7 @@ def _assert_attained(b, problem: StaticProblem) -> None:
 
 @pytest.mark.parametrize("method", ["highs", "clarabel"])
 def test_every_bound_attained_by_a_checked_solution_hyperstatic(method):
-    net = rectangle_network()
+    net = loaded_box()
     p = StaticProblem.from_network(net, friction=False)
     b = force_bounds(p, method=method, keep_solutions=True)
     assert b.report.status is Status.SOLVED
@@ -267,7 +240,7 @@ def perturbed_clarabel(monkeypatch):
 
 
 def test_unverifiable_bound_is_flagged_not_returned(perturbed_clarabel):
-    net = rectangle_network()
+    net = loaded_box()
     p = StaticProblem.from_network(net, friction=False)
     good = force_bounds(p, method="clarabel")
     perturbed_clarabel.update(contact=3, m=1)
@@ -284,7 +257,7 @@ def test_unverifiable_bound_is_flagged_not_returned(perturbed_clarabel):
 
 
 def test_retry_recovers_a_rejected_answer(perturbed_clarabel):
-    p = StaticProblem.from_network(rectangle_network(), friction=False)
+    p = StaticProblem.from_network(loaded_box(), friction=False)
     perturbed_clarabel.update(contact=3, m=1, attempts=(0,))
     b = force_bounds(p, method="clarabel", keep_solutions=True)
     rep = b.report
@@ -305,7 +278,7 @@ def test_unverifiable_highs_answers_and_rays_are_flagged(monkeypatch):
         return kind, x, val, it
 
     monkeypatch.setattr(bounds_mod._HighsBounds, "run", run)
-    p = StaticProblem.from_network(rectangle_network(), friction=False)
+    p = StaticProblem.from_network(loaded_box(), friction=False)
     with pytest.warns(RuntimeWarning, match="failed contactopt's check"):
         b = force_bounds(p, method="highs")
     assert np.isnan(b.hi[0]) and b.report.hi_status[0] == "unverified" and b.report.unverified.tolist() == [0]

@@ -30,6 +30,22 @@ def test_example_runs(script: str, expect: str, tmp_path: Path) -> None:
 
 
 
+def test_user_solver_example_passes_under_pytest(tmp_path: Path) -> None:
+    """examples/test_user_solver.py: a user's solver tested with the contactopt.testing plugin, one test per
+    frictionless case of each selection (the hand-bounds test skips the cases without closed-form bounds)."""
+    from contactopt.testing import cases
+
+    feasible = cases.select("feasible", friction=False)
+    with_bounds = sum(c.bounds is not None for c in feasible)
+    passed = (len(feasible) + len(cases.select("infeasible", friction=False))
+              + len(cases.select("hyperstatic", friction=False)) + with_bounds)
+    args = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "contactopt.testing.plugin",
+            str(EXAMPLES / "test_user_solver.py")]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    assert f"{passed} passed, {len(feasible) - with_bounds} skipped" in proc.stdout
+
+
 README = EXAMPLES.parent / "README.md"
 
 

@@ -1,22 +1,25 @@
 """Cross-method tests on hyperstatic indeterminacy cases (issue 4).
 
-For every textbook case (``library.TEXTBOOK_CASES``, with ``meta["expected"]``)
-and for seeded random networks (``random_network(load="consistent")`` is
-feasible by construction):
+For the textbook cases of :mod:`contactopt.testing.cases` (both friction
+variants, with their hand counts) and for seeded random networks
+(``random_network(load="consistent")`` is feasible by construction):
 
-* feasible cases: every method reaches equilibrium within ``tol``;
+* feasible cases: every method reaches equilibrium within ``tol``
+  (:func:`contactopt.testing.assert_admissible`);
 * infeasible cases: every method says infeasible and the certificate is
   re-checked here from the network's own H and F;
-* isostatic cases: every method gives the same forces;
-* hyperstatic cases: different but admissible forces, all inside the LP bounds;
+* isostatic cases: every method gives the same forces, the hand ones;
+* hyperstatic cases: different but admissible forces, one force set
+  (:func:`contactopt.testing.assert_same_force_set`), all inside the LP bounds;
 * the self-stress dimension equals the hand-derived h;
 * the NNLS QPs (Clarabel, OSQP) reach the transfer relaxation's residual;
 * minimum-norm QPs, the LP and cvxpy agree on the objective;
 * properties (hypothesis): scaling the loads scales the minimum-norm forces,
   rotating the whole system leaves them unchanged.
 
-``friction=True`` on a case whose mu is 0 everywhere solves the frictional
-problem (cones reduced to rays, rotation DOFs kept) through a prebuilt
+``friction=True`` on a case whose mu is 0 everywhere (the frictionless
+infeasible cases, solved again with friction) solves the frictional problem
+(cones reduced to rays, rotation DOFs kept) through a prebuilt
 :class:`StaticProblem`: ``solve_static(network, friction=True)`` refuses a
 network without a friction coefficient.
 """
@@ -35,27 +38,24 @@ from contactopt.assembly import dof_map, equilibrium_matrix, load_vector
 from contactopt.static import StaticProblem, StaticResult, Status, solve_static
 from contactopt.static.bounds import force_bounds
 from contactopt.static.nullspace import self_stress
+from contactopt.testing import Case, assert_admissible, assert_same_force_set, cases
 
 TOL = 1e-6
 TRANSFER_MAX_ITER = 200_000
 
 # ---------------------------------------------------------------- the cases
-CASES = dict(library.TEXTBOOK_CASES)
-INFEASIBLE = {
-    "disk_on_slope": library.disk_on_slope,
-    "one_sided_support": library.one_sided_support,
-    "hole_in_load_path": library.hole_in_load_path,
-    "sphere_pyramid_frictionless_floor": lambda: library.sphere_pyramid(mu_floor=0.0),
-}
+TEXTBOOK = ("disk_in_corner", "disk_four_walls", "three_disks_in_box", "square_packing_2", "square_packing_3",
+            "sphere_in_corner", "sphere_pyramid")
+"""The systems every method runs on: contactopt.library's textbook cases, both friction variants."""
+TEXTBOOK_CASES = [c for c in cases.CASES.values() if c.name.rsplit("-", 1)[0] in TEXTBOOK]
+FEASIBLE = [c for c in TEXTBOOK_CASES if c.feasible]
+INFEASIBLE = [(c, c.friction) for c in cases.select("infeasible")] + [
+    (c, True) for c in cases.select("infeasible", friction=False)]
+"""Every infeasible registered case, and the frictionless ones again with friction=True (mu = 0)."""
 
 
-def _feasible(name: str, friction: bool) -> bool:
-    exp = CASES[name]().meta["expected"]
-    return bool(exp["feasible"] if friction else exp.get("feasible_frictionless", exp["feasible"]))
-
-
-def _dim(name: str) -> int:
-    return CASES[name]().dim
+def _id(case: Case, friction: bool) -> str:
+    return case.name if friction == case.friction else f"{case.name}-solved-with-friction"
 
 
 def methods(formulation: str, dim: int, friction: bool) -> list[str]:
@@ -76,16 +76,12 @@ def solve(net: ContactNetwork, formulation: str, method: str, friction: bool, **
     return solve_static(target, formulation, method, friction=friction, tol=TOL, **kw)
 
 
-def _params(feasible: bool) -> list[Any]:
+def _params() -> list[Any]:
     out = []
-    for name in CASES:
-        for friction in (False, True):
-            if _feasible(name, friction) != feasible:
-                continue
-            for formulation in ("feasibility", "min_norm", "nnls"):
-                for method in methods(formulation, _dim(name), friction):
-                    out.append(pytest.param(name, friction, formulation, method,
-                                            id=f"{name}-{'fr' if friction else 'nofr'}-{formulation}-{method}"))
+    for case in FEASIBLE:
+        for formulation in ("feasibility", "min_norm", "nnls"):
+            for method in methods(formulation, case.dim, case.friction):
+                out.append(pytest.param(case, formulation, method, id=f"{case.name}-{formulation}-{method}"))
     return out
 
 
@@ -112,19 +108,20 @@ def check_certificate_here(net: ContactNetwork, res: StaticResult, friction: boo
 
 
 def assert_solved(res: StaticResult) -> None:
+    """Solved, and admissible by the kit's check on the problem's network (residual and cones <= TOL <N>)."""
     assert res.status is Status.SOLVED, res.message
-    assert res.equilibrium_residual() <= TOL
-    assert res.cone_violation() <= TOL
+    assert res.problem.network is not None
+    assert_admissible(res.problem.network, res.r, TOL)
 
 
 # ------------------------------------------------------- feasible: equilibrium
-@pytest.mark.parametrize("name,friction,formulation,method", _params(feasible=True))
-def test_feasible_textbook_cases_reach_equilibrium(name, friction, formulation, method):
-    net = CASES[name]()
-    res = solve(net, formulation, method, friction)
+@pytest.mark.parametrize("case,formulation,method", _params())
+def test_feasible_textbook_cases_reach_equilibrium(case, formulation, method):
+    net = case.network()
+    res = solve(net, formulation, method, case.friction)
     assert_solved(res)
     # the self-check is the network's own: recompute H r + F in newtons
-    H, F = equilibrium_matrix(net, friction), load_vector(net, friction)
+    H, F = equilibrium_matrix(net, case.friction), load_vector(net, case.friction)
     assert np.abs(H @ res.r.ravel() + F).max() <= 10 * TOL * max(res.mean_normal, 1.0)
 
 
@@ -153,58 +150,59 @@ def test_transfer_on_random_networks(seed, dim, friction):
 # ----------------------------------------------------- infeasible: certificate
 def _infeasible_params() -> list[Any]:
     out = []
-    for name, make in INFEASIBLE.items():
-        dim = make().dim
-        for friction in (False, True):
-            for formulation in ("feasibility", "min_norm", "nnls"):
-                for method in methods(formulation, dim, friction):
-                    out.append(pytest.param(name, friction, formulation, method,
-                                            id=f"{name}-{'fr' if friction else 'nofr'}-{formulation}-{method}"))
+    for case, friction in INFEASIBLE:
+        for formulation in ("feasibility", "min_norm", "nnls"):
+            for method in methods(formulation, case.dim, friction):
+                out.append(pytest.param(case, friction, formulation, method,
+                                        id=f"{_id(case, friction)}-{formulation}-{method}"))
     return out
 
 
-@pytest.mark.parametrize("name,friction,formulation,method", _infeasible_params())
-def test_infeasible_cases_every_method_says_infeasible(name, friction, formulation, method):
-    net = INFEASIBLE[name]()
-    assert net.meta["expected"]["feasible"] is False
+@pytest.mark.parametrize("case,friction,formulation,method", _infeasible_params())
+def test_infeasible_cases_every_method_says_infeasible(case, friction, formulation, method):
+    net = case.network()
+    assert case.feasible is False
     res = solve(net, formulation, method, friction)
     assert res.status is Status.INFEASIBLE, res.message
     check_certificate_here(net, res, friction)
-    assert res.equilibrium_residual() > TOL  # best-effort forces cannot balance the loads
+    with pytest.raises(AssertionError, match="equilibrium: worst body"):
+        assert_admissible(net, res.r, TOL)  # best-effort forces cannot balance the loads
 
 
 # ------------------------------------------------------- isostatic: same forces
-ISOSTATIC = [(name, fr) for name in CASES for fr in (False, True)
-             if _feasible(name, fr) and CASES[name]().meta["expected"]["h1" if fr else "h0"] == 0]
+ISOSTATIC = [c for c in FEASIBLE if c.h == 0]
 
 
-@pytest.mark.parametrize("name,friction", ISOSTATIC)
-def test_isostatic_cases_give_the_same_forces_from_every_method(name, friction):
-    net = CASES[name]()
-    results = [solve(net, f, m, friction) for f in ("feasibility", "min_norm", "nnls")
-               for m in methods(f, net.dim, friction) if m != "transfer"]
+@pytest.mark.parametrize("case", ISOSTATIC, ids=lambda c: c.name)
+def test_isostatic_cases_give_the_same_forces_from_every_method(case):
+    net = case.network()
+    results = [solve(net, f, m, case.friction) for f in ("feasibility", "min_norm", "nnls")
+               for m in methods(f, net.dim, case.friction) if m != "transfer"]
     ref = results[0].r
     for res in results:
         assert_solved(res)
         np.testing.assert_allclose(res.r, ref, atol=1e-6 * np.abs(ref).max())
+    if case.bounds is not None:  # determinate: the hand forces (lo = hi)
+        lo, hi = case.expected_bounds(net)
+        np.testing.assert_allclose(ref[:, 0], lo, atol=1e-6)
+        np.testing.assert_allclose(ref[:, 0], hi, atol=1e-6)
 
 
-@pytest.mark.parametrize("name,friction", ISOSTATIC)
-def test_isostatic_transfer_gives_the_same_forces(name, friction):
-    net = CASES[name]()
-    ref = solve(net, "feasibility", "clarabel", friction)
-    res = solve(net, "nnls", "transfer", friction)
+@pytest.mark.parametrize("case", ISOSTATIC, ids=lambda c: c.name)
+def test_isostatic_transfer_gives_the_same_forces(case):
+    net = case.network()
+    ref = solve(net, "feasibility", "clarabel", case.friction)
+    res = solve(net, "nnls", "transfer", case.friction)
     assert_solved(res)
     np.testing.assert_allclose(res.r, ref.r, atol=1e-5 * np.abs(ref.r).max())
 
 
 def test_isostatic_list_is_not_empty():
-    assert {"disk_in_corner", "sphere_in_corner"} <= {name for name, _ in ISOSTATIC}
+    assert {"disk_in_corner-frictionless", "sphere_in_corner-frictionless"} <= {c.name for c in ISOSTATIC}
 
 
 # -------------------------------------- hyperstatic: admissible, inside bounds
-HYPERSTATIC = [(name, fr) for name in CASES for fr in (False, True)
-               if _feasible(name, fr) and CASES[name]().meta["expected"]["h1" if fr else "h0"] > 0]
+HYPERSTATIC = [c for c in FEASIBLE if c.h > 0]
 
 
 def _all_results(net: ContactNetwork, friction: bool) -> dict[str, StaticResult]:
@@ -216,15 +214,24 @@ def _all_results(net: ContactNetwork, friction: bool) -> dict[str, StaticResult]
     return out
 
 
-@pytest.mark.parametrize("name,friction", HYPERSTATIC)
-def test_hyperstatic_forces_are_admissible_and_inside_the_lp_bounds(name, friction):
-    net = CASES[name]()
-    lo, hi = force_bounds(net, friction=friction)
-    for key, res in _all_results(net, friction).items():
+def assert_inside(res: StaticResult, lo: np.ndarray, hi: np.ndarray, key: str = "") -> None:
+    slack = 1e-5 * max(res.mean_normal, 1.0)
+    assert np.all(res.normal >= lo - slack), key
+    assert np.all(res.normal <= hi + slack), key
+
+
+@pytest.mark.parametrize("case", HYPERSTATIC, ids=lambda c: c.name)
+def test_hyperstatic_forces_are_admissible_and_inside_the_lp_bounds(case):
+    net = case.network()
+    lo, hi = force_bounds(net, friction=case.friction)
+    results = _all_results(net, case.friction)
+    ref = results["min_norm/clarabel"].r
+    for key, res in results.items():
         assert_solved(res)
-        slack = 1e-5 * max(res.mean_normal, 1.0)
-        assert np.all(res.normal >= lo - slack), key
-        assert np.all(res.normal <= hi + slack), key
+        assert_inside(res, lo, hi, key)
+        assert_same_force_set(net, res.r, ref, tol=10 * TOL)  # different answers differ by a self-stress
+        if case.bounds is not None:
+            assert_inside(res, *case.expected_bounds(net), key=f"{key} (hand bounds)")
 
 
 def hyperstatic_case(seed: int, dim: int, friction: bool) -> ContactNetwork:
@@ -246,8 +253,8 @@ def test_random_hyperstatic_methods_differ_but_stay_inside_bounds(seed, dim, fri
     results = _all_results(net, friction)
     for key, res in results.items():
         assert_solved(res)
-        slack = 1e-5 * max(res.mean_normal, 1.0)
-        assert np.all(res.normal >= lo - slack) and np.all(res.normal <= hi + slack), key
+        assert_inside(res, lo, hi, key)
+        assert_same_force_set(net, res.r, results["min_norm/clarabel"].r, tol=10 * TOL)
     # the methods pick different members of the admissible set: the interior-point
     # NNLS and zero-objective solutions are interior, the LP's is a vertex (the
     # minimum-norm point may coincide with a vertex, so it is not singled out)
@@ -257,28 +264,29 @@ def test_random_hyperstatic_methods_differ_but_stay_inside_bounds(seed, dim, fri
         assert np.abs(results[key].r - vertex).max() > 1e-3 * unit, key
 
 
-@pytest.mark.parametrize("name,friction", HYPERSTATIC)
-def test_transfer_forces_are_admissible_and_inside_the_lp_bounds(name, friction):
-    net = CASES[name]()
-    res = solve(net, "nnls", "transfer", friction)
+@pytest.mark.parametrize("case", HYPERSTATIC, ids=lambda c: c.name)
+def test_transfer_forces_are_admissible_and_inside_the_lp_bounds(case):
+    net = case.network()
+    res = solve(net, "nnls", "transfer", case.friction)
     assert_solved(res)
-    lo, hi = force_bounds(net, friction=friction)
-    slack = 1e-5 * max(res.mean_normal, 1.0)
-    assert np.all(res.normal >= lo - slack) and np.all(res.normal <= hi + slack)
+    assert_inside(res, *force_bounds(net, friction=case.friction))
 
 
 # ----------------------------------------------------- null-space dimension
-@pytest.mark.parametrize("name", list(CASES))
-@pytest.mark.parametrize("friction", [False, True])
-def test_null_space_dimension_equals_hand_count(name, friction):
-    net = CASES[name]()
-    exp = net.meta["expected"]["h1" if friction else "h0"]
-    s = self_stress(net, friction)
-    assert s.h == exp
-    H = equilibrium_matrix(net, friction).toarray()
-    assert s.basis is not None and s.basis.shape == (H.shape[1], exp)
+COUNTED = [c for c in cases.CASES.values() if not (c.friction and np.any(c.network().mu == 0))]
+"""Registered cases whose self-stress space is the full H's (self_stress drops the tangential columns of
+mu = 0 contacts: test_null_space_drops_tangential_columns_of_frictionless_contacts)."""
+
+
+@pytest.mark.parametrize("case", COUNTED, ids=lambda c: c.name)
+def test_null_space_dimension_equals_hand_count(case):
+    net = case.network()
+    s = self_stress(net, case.friction)
+    assert s.h == case.h
+    H = equilibrium_matrix(net, case.friction).toarray()
+    assert s.basis is not None and s.basis.shape == (H.shape[1], case.h)
     np.testing.assert_allclose(H @ s.basis, 0.0, atol=1e-10)
-    np.testing.assert_allclose(s.basis.T @ s.basis, np.eye(exp), atol=1e-10)
+    np.testing.assert_allclose(s.basis.T @ s.basis, np.eye(case.h), atol=1e-10)
 
 
 @pytest.mark.parametrize("seed,dim,friction", RANDOM)
@@ -290,13 +298,12 @@ def test_null_space_dimension_on_random_networks(seed, dim, friction):
     assert self_stress(net, friction, basis="none").basis is None
 
 
-@pytest.mark.parametrize("friction", [False, True])
-def test_null_space_dimension_matches_structure(friction):
+def test_null_space_dimension_matches_structure():
     from contactopt.structure import structure
 
-    for name in CASES:
-        net = CASES[name]()
-        assert self_stress(net, friction, basis="none").h == structure(net, friction).h, name
+    for case in COUNTED:
+        net = case.network()
+        assert self_stress(net, case.friction, basis="none").h == structure(net, case.friction).h, case.name
 
 
 def test_null_space_drops_tangential_columns_of_frictionless_contacts():
@@ -309,8 +316,9 @@ def test_null_space_drops_tangential_columns_of_frictionless_contacts():
 
 
 # -------------------------------------- transfer and the NNLS QPs: same residual
-NNLS_CASES = {"random_2d": lambda: random_case(0, 2, False), "hole_in_load_path": library.hole_in_load_path,
-              "disk_on_slope": library.disk_on_slope, "one_sided_support": library.one_sided_support}
+NNLS_CASES = {"random_2d": lambda: random_case(0, 2, False),
+              **{n: cases.get(f"{n}-frictionless").build for n in ("hole_in_load_path", "disk_on_slope",
+                                                                    "one_sided_support")}}
 
 
 @pytest.mark.parametrize("name", list(NNLS_CASES))
@@ -324,9 +332,9 @@ def test_transfer_and_nnls_qps_reach_the_same_residual(name):
         assert transfer.status is qp.status
 
 
-@pytest.mark.parametrize("name", ["hole_in_load_path", "sphere_pyramid_frictionless_floor"])
+@pytest.mark.parametrize("name", ["hole_in_load_path-frictionless", "sphere_pyramid-frictionless"])
 def test_nnls_qps_agree_on_the_infeasible_optimum(name):
-    net = INFEASIBLE[name]()
+    net = cases.get(name).network()
     norms = {m: solve(net, "nnls", m, False).residual_norm() for m in ("clarabel", "osqp", "cvxpy", "scipy_nnls")}
     ref = norms["scipy_nnls"]
     assert ref > 1e-3
@@ -335,14 +343,9 @@ def test_nnls_qps_agree_on_the_infeasible_optimum(name):
 
 
 # --------------------------------------------- objectives: QP, LP and cvxpy
-def _objective_cases() -> list[Any]:
-    return [pytest.param(name, fr, id=f"{name}-{'fr' if fr else 'nofr'}")
-            for name in CASES for fr in (False, True) if _feasible(name, fr)]
-
-
-@pytest.mark.parametrize("name,friction", _objective_cases())
-def test_min_norm_objective_agrees_across_methods(name, friction):
-    net = CASES[name]()
+@pytest.mark.parametrize("case", FEASIBLE, ids=lambda c: c.name)
+def test_min_norm_objective_agrees_across_methods(case):
+    net, friction = case.network(), case.friction
     values = {}
     for m in methods("min_norm", net.dim, friction):
         res = solve(net, "min_norm", m, friction)
@@ -354,10 +357,9 @@ def test_min_norm_objective_agrees_across_methods(name, friction):
         assert v == pytest.approx(ref, rel=1e-6 if m != "cvxpy/SCS" else 1e-4), m
 
 
-@pytest.mark.parametrize("name,friction", [p for p in _objective_cases()
-                                           if not (p.values[1] and CASES[p.values[0]]().dim == 3)])
-def test_lp_objective_agrees_with_cvxpy(name, friction):
-    net = CASES[name]()
+@pytest.mark.parametrize("case", [c for c in FEASIBLE if not (c.friction and c.dim == 3)], ids=lambda c: c.name)
+def test_lp_objective_agrees_with_cvxpy(case):
+    net, friction = case.network(), case.friction
     lp = solve(net, "feasibility", "highs", friction)
     assert lp.info["objective"] == pytest.approx(float(lp.r_scaled[:: lp.r.shape[1]].sum()), rel=1e-12)
     for solver in ("CLARABEL", "HIGHS"):

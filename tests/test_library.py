@@ -12,10 +12,9 @@ from contactopt.library import (
     TEXTBOOK_CASES,
     disk_on_slope,
     fig8_network,
-    hole_in_load_path,
-    one_sided_support,
     random_network,
 )
+from contactopt.testing import cases
 
 # ------------------------------------------------------------------ Fig. 8
 
@@ -226,11 +225,20 @@ def test_sphere_pyramid_friction_thresholds(mu, mu_floor, feasible):
     assert lp_feasible(net, friction=False)[0] is False
 
 
-@pytest.mark.parametrize("make", [disk_on_slope, one_sided_support, hole_in_load_path])
-def test_infeasible_cases_are_infeasible(make):
-    net = make()
+@cases.parametrize("infeasible")
+def test_infeasible_cases_are_infeasible(case):
+    """contactopt.testing's infeasible cases (library's disk_on_slope, one_sided_support, hole_in_load_path,
+    sphere_pyramid among them), frictionless and Coulomb, by plain LPs (the circumscribed 3D cone)."""
+    net = case.network()
     assert net.meta["expected"]["feasible"] is False
     assert lp_feasible(net, friction=False)[0] is False
+    assert lp_feasible(net, friction=case.friction, cone="outer")[0] is False
+
+
+@cases.parametrize("feasible")
+def test_feasible_cases_are_feasible(case):
+    """The registry's feasible cases by plain LPs (the inscribed 3D cone)."""
+    assert lp_feasible(case.network(), friction=case.friction, cone="inner")[0] is True
 
 
 def test_disk_on_flat_slope_is_feasible():
