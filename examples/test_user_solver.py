@@ -1,7 +1,7 @@
 """Testing your own force solver with contactopt.testing.
 
-A researcher has written a frictionless static force solver -- here 20 lines
-of non-negative least squares on the equilibrium matrix, ``min ||H r + F||``
+A researcher has written a frictionless static force solver -- here a dozen
+lines of non-negative least squares on the equilibrium matrix, ``min ||H r + F||``
 over ``r >= 0`` (scipy's Lawson--Hanson ``nnls``) -- and wants to know that it
 is right on networks whose answers are known by hand. contactopt's pytest
 plugin gives every test the fixture ``contactopt_case`` (the test runs once
@@ -13,7 +13,8 @@ answers differ only by a self-stress). Run it with::
     python -m pytest examples/test_user_solver.py -v
 
 (an installed contactopt registers the plugin with pytest; in a source
-checkout that is not installed, add ``-p contactopt.testing.plugin``), and change ``my_forces`` (drop the clip, scale ``r``) to see the reports.
+checkout that is not installed, add ``-p contactopt.testing.plugin``), and make
+``my_forces`` return ``1.01 * r`` to see the reports of a wrong answer.
 """
 
 from __future__ import annotations

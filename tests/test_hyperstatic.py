@@ -161,7 +161,7 @@ def _infeasible_params() -> list[Any]:
 @pytest.mark.parametrize("case,friction,formulation,method", _infeasible_params())
 def test_infeasible_cases_every_method_says_infeasible(case, friction, formulation, method):
     net = case.network()
-    assert case.feasible is False
+    assert net.meta["expected"]["feasible"] is False
     res = solve(net, formulation, method, friction)
     assert res.status is Status.INFEASIBLE, res.message
     check_certificate_here(net, res, friction)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib
 import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -117,8 +118,6 @@ def test_pytest_stays_an_optional_import():
     code = ("import sys; sys.modules['pytest'] = None; from contactopt.testing import cases, assert_admissible; "
             "c = cases.get('disk_in_corner-frictionless'); assert_admissible(c.network(), c.expected_bounds()[0]); "
             "print(len(cases.select('hyperstatic')))")
-    import subprocess
-
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert int(out.stdout) == len(cases.select("hyperstatic"))
@@ -388,7 +387,7 @@ def test_none(contactopt_case):
 """)
     result = pytester.runpytest("-p", PLUGIN, "test_empty.py")
     assert result.ret != 0
-    assert "test_empty.py::test_none: @pytest.mark.contactopt_cases('rattlers',) {'dim': 3} selects no registered case" \
-        in result.stdout.str() + result.stderr.str()
+    assert ("test_empty.py::test_none: @pytest.mark.contactopt_cases('rattlers', dim=3) selects no registered case"
+            in result.stdout.str() + result.stderr.str())
     markers = pytester.runpytest("-p", PLUGIN, "--markers").stdout.str()
     assert "@pytest.mark.contactopt_cases(kind=None, dim=None, friction=None, names=None):" in markers

@@ -355,9 +355,10 @@ def _cases() -> Iterator[Case]:
                "[weight above, weight above + P], horizontal [0, Q].",
                bounds=_loaded_box_bounds)
     yield Case(f"{s2}-coulomb", lambda: loaded_box(mu=MU), True, 2, 10, 0, True,
-               "4 x 3 + 2 = 14 DOFs, 12 x 2 = 24 unknowns. Disk (1, 1) has points on the floor and the left "
-               "wall; its floor point fixes it and the left wall with it (the wall moves only along x); then "
-               "every disk has two points on pinned bodies, and the lid too: k = 0, h = 24 - 14 = 10.")
+               "4 x 3 + 2 = 14 DOFs, 12 x 2 = 24 unknowns. Disk (1, 1) sticks to the floor at (1, 0), which "
+               "leaves it a turn about that point; the turn moves its left-wall point (0, 1) vertically, but "
+               "the left wall moves only along x: the disk and the wall are at rest. Then every disk has two "
+               "points on bodies at rest, and the lid rests on two of them: k = 0, h = 24 - 14 = 10.")
     s2 = "square_with_rattler"
     yield Case(f"{s2}-frictionless", lambda: square_with_rattler(mu=0.0), False, 2, 2, 1, True,
                "10 DOFs, 11 contacts. x: rows y = 1 and y = 3 (wall, 2 disks, wall) rank 2 each, one "
@@ -380,8 +381,8 @@ def _cases() -> Iterator[Case]:
                tags=frozenset({"lattice"}))
     yield Case(f"{s2}-coulomb", lambda: triangular_lattice(4, 4, mu=MU), True, 2, 41, 0, True,
                "16 x 3 + 1 = 49 DOFs, 45 x 2 = 90 unknowns; the bottom-left disk touches floor and left wall, "
-               "and row by row every disk touches two pinned bodies (the last disk of a row a pinned one and "
-               "its side wall): k = 0, h = 90 - 49 = 41.",
+               "and row by row every disk touches two pinned bodies (two disks below, or at the end of a row one "
+               "disk below and the side wall); the lid rests on pinned disks: k = 0, h = 90 - 49 = 41.",
                tags=frozenset({"lattice"}))
     s2 = "hole_in_load_path"
     yield Case(f"{s2}-frictionless", lambda: library.hole_in_load_path(6, 6), False, 2, 20, 1, False,

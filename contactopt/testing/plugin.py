@@ -61,8 +61,9 @@ def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     args, kwargs = (marker.args, marker.kwargs) if marker is not None else ((), {})
     chosen = select(*args, **kwargs)
     if not chosen:
-        raise pytest.UsageError(f"{metafunc.definition.nodeid}: @pytest.mark.{MARKER}{args or ''} {kwargs or ''} "
-                                "selects no registered case")
+        call = ", ".join([repr(a) for a in args] + [f"{k}={v!r}" for k, v in kwargs.items()])
+        raise pytest.UsageError(f"{metafunc.definition.nodeid}: @pytest.mark.{MARKER}({call}) selects no "
+                                "registered case")
     metafunc.parametrize("contactopt_case", chosen, ids=[c.name for c in chosen], indirect=True)
 
 
