@@ -23,7 +23,7 @@ from .commands._format import USER_ERRORS, error_line
 
 __all__ = ["main", "build_parser", "version"]
 
-COMMANDS = ("demo", "solve", "analyse", "convert", "generate", "compare", "sweep")
+COMMANDS = ("demo", "solve", "analyse", "convert", "generate", "reproduce", "compare", "sweep")
 
 
 def version() -> str:

@@ -13,7 +13,7 @@ answers differ only by a self-stress). Run it with::
     python -m pytest examples/test_user_solver.py -v
 
 (an installed contactopt registers the plugin with pytest; in a source
-checkout that is not installed, add ``-p contactopt.testing.plugin``), and make
+checkout that is not installed, add ``-p contactopt_pytest``), and make
 ``my_forces`` return ``1.01 * r`` to see the reports of a wrong answer.
 """
 

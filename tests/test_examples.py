@@ -39,7 +39,7 @@ def test_user_solver_example_passes_under_pytest(tmp_path: Path) -> None:
     with_bounds = sum(c.bounds is not None for c in feasible)
     passed = (len(feasible) + len(cases.select("infeasible", friction=False))
               + len(cases.select("hyperstatic", friction=False)) + with_bounds)
-    args = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "contactopt.testing.plugin",
+    args = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p", "contactopt_pytest",
             str(EXAMPLES / "test_user_solver.py")]
     proc = subprocess.run(args, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]

@@ -22,7 +22,7 @@ from contactopt.testing import Case, assert_admissible, assert_counts, assert_sa
 pytest_plugins = ["pytester"]
 
 ROOT = Path(__file__).resolve().parent.parent
-PLUGIN = "contactopt.testing.plugin"
+PLUGIN = "contactopt_pytest"
 
 
 def solved(net, friction: bool, formulation: str = "min_norm") -> np.ndarray:
@@ -391,3 +391,12 @@ def test_none(contactopt_case):
             in result.stdout.str() + result.stderr.str())
     markers = pytester.runpytest("-p", PLUGIN, "--markers").stdout.str()
     assert "@pytest.mark.contactopt_cases(kind=None, dim=None, friction=None, names=None):" in markers
+
+
+def test_loading_the_plugin_does_not_import_contactopt():
+    """Every pytest run where contactopt is installed loads the plugin: it must not import the package."""
+    import subprocess
+
+    code = f"import sys, {PLUGIN}; print('contactopt' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

@@ -494,6 +494,11 @@ Protocol = BiaxialCompression | UniaxialCompression | BiaxialShear | SimpleShear
 def _record(state: MDState, protocol: Protocol) -> ContactNetwork:
     net = to_network(state, protocol.hold_as_loaded)
     net.meta["z_force_carrying"] = coordination(net, force_carrying(net))["z"]
+    net.meta["phase"], net.meta["phase_step"] = state.phase, int(state.phase_step)
+    if "shear_width0" in state.meta:  # BiaxialShear: the wall strain 1 - W / W_0
+        p = state.wall_points()
+        width = p[wall_index(state, "x+"), 0] - p[wall_index(state, "x-"), 0]
+        net.meta["strain"] = float(1.0 - width / state.meta["shear_width0"])
     return net
 
 
@@ -546,6 +551,7 @@ def generate(
     snapshot_every: int = 0,
     on_snapshot: Callable[[MDState], None] | None = None,
     record: bool = True,
+    on_record: Callable[[ContactNetwork], None] | None = None,
 ) -> ProtocolResult:
     """Run (or resume) an MD protocol and return its final network.
 
@@ -588,7 +594,11 @@ def generate(
         Record networks during shear phases (every ``record_every`` steps of a
         :class:`BiaxialShear`, every period of a :class:`SimpleShear`). Networks
         recorded before an interruption are not in the checkpoint: write them
-        from ``on_snapshot`` to keep them.
+        from ``on_record`` to keep them.
+    on_record : callable, optional
+        Called with every network recorded (``record``), as it is recorded, e.g. to
+        write it to a file so that a resumed run still has the records made before
+        an interruption.
 
     Raises
     ------
@@ -660,6 +670,8 @@ def generate(
                 on_snapshot(s)
             if every and s.phase_step % every == 0:
                 records.append(_record(s, protocol))
+                if on_record is not None:
+                    on_record(records[-1])
 
         while True:
             remaining = phase.max_steps - state.phase_step

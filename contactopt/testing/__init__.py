@@ -13,7 +13,7 @@
   worst bodies and contacts.
 * :func:`assert_same_force_set`: two answers differ only by a self-stress.
 * :func:`assert_counts`: h, k and rattlers of :func:`contactopt.structure`.
-* :mod:`contactopt.testing.plugin`: the pytest plugin (fixtures
+* ``contactopt_pytest``: the pytest plugin (fixtures
   ``contactopt_case``, ``assert_admissible``, ``assert_same_force_set``,
   ``assert_counts``; marker ``contactopt_cases``), loaded by pytest
   automatically once contactopt is installed (docs/testing.md).

@@ -1,14 +1,14 @@
 """pytest plugin: contactopt's cases and force assertions as fixtures.
 
-Registered under the ``pytest11`` entry point ``contactopt.testing.plugin``
-(the module's own name), so pytest loads it in every project where
-contactopt is installed; ``-p contactopt.testing.plugin`` or
-``pytest_plugins = ["contactopt.testing.plugin"]`` load it where entry points
-are not (``PYTEST_DISABLE_PLUGIN_AUTOLOAD``, a source checkout), and loading
-it both ways is harmless (one name); ``-p no:contactopt.testing.plugin``
-disables it. Importing it costs the import of contactopt itself (the
-package imports its compiled kernels) and of this small subpackage; no
-network is built before a test uses a case.
+Registered under the ``pytest11`` entry point ``contactopt_pytest`` (the
+module's own name), so pytest loads it in every project where contactopt is
+installed; ``-p contactopt_pytest`` or ``pytest_plugins = ["contactopt_pytest"]``
+load it where entry points are not (``PYTEST_DISABLE_PLUGIN_AUTOLOAD``, a
+source checkout), and loading it both ways is harmless (one name);
+``-p no:contactopt_pytest`` disables it. It is a top-level module, not part of
+the ``contactopt`` package, so that loading it imports nothing heavy: contactopt
+(and its compiled kernels) is imported only when a test uses one of its
+fixtures.
 
 Fixtures
 --------
@@ -35,11 +35,12 @@ A user's test module::
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import pytest
 
-from . import asserts
-from .cases import Case, select
+if TYPE_CHECKING:
+    from contactopt.testing import Case
 
 MARKER = "contactopt_cases"
 
@@ -57,6 +58,8 @@ def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     """Parametrise ``contactopt_case`` over the selected cases (all, or the ``contactopt_cases`` marker's)."""
     if "contactopt_case" not in metafunc.fixturenames:
         return
+    from contactopt.testing.cases import select
+
     marker = metafunc.definition.get_closest_marker(MARKER)
     args, kwargs = (marker.args, marker.kwargs) if marker is not None else ((), {})
     chosen = select(*args, **kwargs)
@@ -76,16 +79,22 @@ def contactopt_case(request: pytest.FixtureRequest) -> Case:
 @pytest.fixture
 def assert_admissible() -> Callable[..., None]:
     """:func:`contactopt.testing.assert_admissible`."""
-    return asserts.assert_admissible
+    from contactopt.testing import assert_admissible as f
+
+    return f
 
 
 @pytest.fixture
 def assert_same_force_set() -> Callable[..., None]:
     """:func:`contactopt.testing.assert_same_force_set`."""
-    return asserts.assert_same_force_set
+    from contactopt.testing import assert_same_force_set as f
+
+    return f
 
 
 @pytest.fixture
 def assert_counts() -> Callable[..., None]:
     """:func:`contactopt.testing.assert_counts`."""
-    return asserts.assert_counts
+    from contactopt.testing import assert_counts as f
+
+    return f
