@@ -1,4 +1,7 @@
-"""How indeterminate are the forces? Self-stresses, per-contact bounds and the force-network ensemble.
+"""How indeterminate are the forces?
+=================================
+
+Self-stresses, per-contact bounds and the force-network ensemble.
 
 A 2x2 square packing of disks between fixed walls is hyperstatic (h = 4 frictionless): every method
 picks a different admissible force set. ``force_bounds`` gives, for each contact, the range of normal

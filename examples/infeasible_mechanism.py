@@ -1,4 +1,7 @@
-"""Which particles make a load impossible? The mechanism behind an infeasible static problem.
+"""Which particles make a load impossible?
+=======================================
+
+The mechanism behind an infeasible static problem.
 
 A small Fig. 8 lattice with every contact between two rows removed cannot carry its top load: the side
 walls are frictionless and only push horizontally. contactopt reports the problem as infeasible and
@@ -21,7 +24,7 @@ from contactopt.library import hole_in_load_path
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n", 1)[0])
     parser.add_argument("--out", default="examples_output")
     args = parser.parse_args()
 

@@ -1,33 +1,47 @@
-"""Read a LAMMPS packing, check how static its forces are, and re-solve them.
+"""Read a LAMMPS packing: how static are its forces?
+=================================================
+
+Check how static the forces of a DEM export are, and re-solve them.
 
 The sample is a 2D periodic packing of 500 disks relaxed by LAMMPS (``pair gran/hooke/history``). Its
 forces are near-static, not exact: contactopt measures the per-body imbalance, finds the nearest
 admissible force set, and solves the static problem afresh (the default load is the mean stress of the
 file's forces on the periodic cell). The minimum-compliance solution with the file's contact
 stiffnesses (k_n and k_t from its params.json) differs from the file's forces by a self-stress,
-which is measured here.
+which is measured here. The counting report gives the force indeterminacy h = n_c m - rank(H):
+the dimension of the set of self-stresses by which any two admissible force sets differ.
 
-Run: ``python examples/read_dem_packing.py [FOLDER]`` (default: the sample in tests/data). Any
+Run: ``python examples/read_dem_packing.py [FOLDER] [--out DIR]`` (default: the sample in
+tests/data; a 2D sample's force chains are drawn to ``DIR/dem_force_chains.png``). Any
 export folder works, e.g. ``tests/data/liggghts_walls_3d`` (LIGGGHTS spheres in a box of mesh walls
 under gravity: walls, loaded top plate and gravity come from its params.json).
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 from pathlib import Path
 
 import numpy as np
 
 import contactopt as co
 
-SAMPLE = Path(__file__).resolve().parent.parent / "tests" / "data" / "lammps_2d_N500"
+# the sample shipped in the checkout's tests/data (found from the package: the docs gallery runs this
+# script without __file__)
+SAMPLE = Path(co.__file__).resolve().parent.parent / "tests" / "data" / "lammps_2d_N500"
 
 
 def main() -> None:
-    folder = Path(sys.argv[1]) if len(sys.argv) > 1 else SAMPLE
-    net = co.read(folder)
+    parser = argparse.ArgumentParser(description=(__doc__ or "").split("\n", 1)[0])
+    parser.add_argument("folder", nargs="?", default=str(SAMPLE), help="DEM export folder or file")
+    parser.add_argument("--out", default="examples_output")
+    args = parser.parse_args()
+    net = co.read(Path(args.folder))
     print(net)
+    s = co.structure(net)
+    print(f"indeterminacy ({'frictional' if s.m > 1 else 'frictionless'}): n_c m = {s.n_contacts * s.m} "
+          f"unknowns, rank(H) = {s.rank}, h = {s.h} self-stresses, k = {s.k} mechanisms, "
+          f"{s.rattlers.size} rattlers")
     imb = co.static_imbalance(net)
     print(f"file forces: largest per-body imbalance {imb.max:.2e} <N> (<N> = {imb.mean_normal_force:.4g} N); "
           f"worst: {imb.worst[0][0]}")
@@ -44,6 +58,11 @@ def main() -> None:
         diff = np.abs(mc.normal - net.normal_forces)
         print(f"min-compliance vs file forces: max |dN| = {diff.max() / net.normal_forces.mean():.3f} <N>"
               f" (a self-stress; {mc.status.value})")
+    if net.dim == 2:
+        from contactopt import plotting
+
+        ax = plotting.plot_force_chains(net, title=f"{Path(args.folder).name}: the file's forces")
+        print("wrote", plotting.save_figure(ax, Path(args.out) / "dem_force_chains.png"))
 
 
 if __name__ == "__main__":

@@ -16,6 +16,9 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
     ("infeasible_mechanism.py", "infeasible"),
     ("hyperstatic_bounds.py", "ensemble"),
     ("read_dem_packing.py", "nearest admissible"),
+    ("contact_force_bounds.py", "self-stress"),
+    ("weak_strong_sheared.py", "weak network"),
+    ("conventions_picture.py", "H r + F"),
 ])
 def test_example_runs(script: str, expect: str, tmp_path: Path) -> None:
     args = [sys.executable, str(EXAMPLES / script)]

@@ -5,7 +5,7 @@ The paper's MD side: soft particles with a repulsive contact law and
 whose contact networks are then analysed and re-solved.
 
 Conventions (docs/design.md section 2)
----------------------------------
+--------------------------------------
 * Arrays: positions ``x`` and velocities ``v`` (n, d); spins ``w`` (n, 1) in
   2D, (n, 3) in 3D; the Verlet list ``pairs`` (n_pairs, 2) with i < j.
 * A contact's normal points from i to j (from a wall into the particle);

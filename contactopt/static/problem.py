@@ -191,7 +191,7 @@ class StaticProblem:
         return np.sqrt(np.bincount(inv, weights=res**2, minlength=uniq.size))
 
     def equilibrium_residual(self, r: NDArray[np.float64], relative: bool = True) -> float:
-        """Max over bodies of max(|f|, |tau|/R), divided by <N> if ``relative``.
+        """Max over bodies of ``max(|f|, |tau|/R)``, divided by <N> if ``relative``.
 
         Returned in scaled force units when ``relative=False`` (multiply by
         :attr:`f_ref` for newtons).

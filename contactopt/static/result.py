@@ -179,7 +179,7 @@ class StaticResult:
         return self.problem.mean_normal(self.r_scaled) * self.problem.f_ref
 
     def equilibrium_residual(self, relative: bool = True) -> float:
-        """Max over bodies of max(|f|, |tau|/R) of ``H r + F``; divided by <N>
+        """Max over bodies of ``max(|f|, |tau|/R)`` of ``H r + F``; divided by <N>
         when ``relative`` (default), else in newtons."""
         res = self.problem.equilibrium_residual(self.r_scaled, relative)
         return res if relative else res * self.problem.f_ref

@@ -63,7 +63,7 @@ Tolerance
 ---------
 ``tol`` has one meaning for every method: the target of
 :meth:`StaticResult.equilibrium_residual`, the largest per-body residual
-max(|f|, |tau|/R) over the mean normal force ``<N>``. A result is ``solved``
+``max(|f|, |tau|/R)`` over the mean normal force ``<N>``. A result is ``solved``
 only when contactopt's own residual and cone violation are both <= ``tol``,
 whatever the backend said. Otherwise an infeasibility certificate is sought
 (:mod:`contactopt.static.certify`): ``infeasible`` when one verifies, else the
@@ -166,7 +166,7 @@ def solve_static(
         or came from no source. False: frictionless. A prebuilt problem fixes
         the friction: None, or the value it was built with.
     tol : float
-        Target largest per-body residual max(|f|, |tau|/R) / <N>.
+        Target largest per-body residual ``max(|f|, |tau|/R) / <N>``.
     max_iter : int, optional
         Iteration cap (sweeps, IPM iterations); backend default when None.
     callback : callable, optional
