@@ -52,6 +52,8 @@ nitpicky = False
 # --------------------------------------------------------------------------- Markdown (the user guide)
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
+# no raw HTML in the pages: `<N>` (the mean normal force) is text, not a tag
+myst_disable_syntax = ["html_inline", "html_block"]
 myst_dmath_double_inline = True
 
 # --------------------------------------------------------------------------- API reference
@@ -94,7 +96,7 @@ sphinx_gallery_conf = {
     # scripts with --out write under _build, and their page shows the figures they saved
     # (docs/_ext/contactopt_gallery.py)
     "reset_argv": "contactopt_gallery.example_argv",
-    "within_subsection_order": "FileNameSortKey",
+    "within_subsection_order": "contactopt_gallery.TasksThenFigures",
     "download_all_examples": False,
     "remove_config_comments": True,
     "show_memory": False,

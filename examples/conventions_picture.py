@@ -54,7 +54,7 @@ def arrow(ax: plt.Axes, start: np.ndarray, vec: np.ndarray, color: str, label: s
     ax.annotate("", xy=end, xytext=start, arrowprops={"arrowstyle": "-|>", "color": color, "lw": width,
                                                       "ls": ls, "shrinkA": 0, "shrinkB": 0})
     if label:
-        ax.text(*(end + np.asarray(at)), label, color=color, fontsize=12, ha="center", va="center")
+        ax.text(*(end + np.asarray(at)), label, color=color, fontsize=15, ha="center", va="center")
 
 
 def scene(ax: plt.Axes, net: co.ContactNetwork, title: str) -> None:
@@ -71,7 +71,7 @@ def scene(ax: plt.Axes, net: co.ContactNetwork, title: str) -> None:
             q = a + u * (b - a)
             ax.plot(*np.c_[q, q + out + along], color="0.55", lw=0.8)
         mid = a + 0.5 * (b - a) + 2.2 * out
-        ax.text(*mid, w.name, fontsize=9, color="0.35", ha="center", va="center",
+        ax.text(*mid, w.name, fontsize=11, color="0.35", ha="center", va="center",
                 rotation=0 if w.normal[1] else 90)
     for x, R in zip(net.positions, net.radii):
         ax.add_patch(Circle(x, R, fc="0.94", ec="0.2", lw=1.2))
@@ -80,7 +80,7 @@ def scene(ax: plt.Axes, net: co.ContactNetwork, title: str) -> None:
     ax.set_ylim(-0.45, top + 0.05)
     ax.set_aspect("equal")
     ax.set_axis_off()
-    ax.set_title(title, fontsize=12)
+    ax.set_title(title, fontsize=16)
 
 
 def main() -> None:
@@ -99,7 +99,7 @@ def main() -> None:
     print(f"max |H r + F| = {np.abs(residual).max():.1e} N: the contact forces balance the weights")
 
     fig, (geo, frc) = plt.subplots(1, 2, figsize=(12.5, 6.2))
-    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.14, top=0.92, wspace=0.04)
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.16, top=0.92, wspace=0.04)
     pair, floor = 2, 0
     x_i, x_j = net.positions[net.pairs[pair]]
     c = net.points[pair]
@@ -108,24 +108,25 @@ def main() -> None:
 
     # geometry: frames and branch vectors
     scene(geo, net, "frames: contact a = (i, j), and a wall contact")
-    geo.text(*(x_i + [-0.1, -0.25]), "$i = 0$", fontsize=12, ha="center")
-    geo.text(*(x_j + [0.38, -0.3]), "$j = 1$", fontsize=12, ha="center")
+    geo.text(*(x_i + [-0.1, -0.25]), "$i = 0$", fontsize=15, ha="center")
+    geo.text(*(x_j + [0.38, -0.3]), "$j = 1$", fontsize=15, ha="center")
     arrow(geo, x_i, l_i, "0.4", r"$\mathbf{l}_i = \mathbf{c} - \mathbf{x}_i$", at=(0.05, -0.5), ls="--", width=1.2)
     arrow(geo, x_j, l_j, "0.4", ls="--", width=1.2)
-    geo.text(*(x_j + 0.5 * l_j - 0.25 * t), r"$\mathbf{l}_j = \mathbf{c} - \mathbf{x}_j$", color="0.4",
-             fontsize=12, ha="left", va="center")
+    geo.text(*(x_j + 0.5 * l_j - 0.25 * t), r"$\mathbf{l}_j$", color="0.4",
+             fontsize=15, ha="left", va="center")
     shift = -0.8 * t
     arrow(geo, x_i + shift, net.branch_vectors[pair], "tab:olive", width=1.0)
     geo.text(*(x_i + shift + 0.55 * net.branch_vectors[pair] - 0.2 * t), r"$\mathbf{b} = \mathbf{x}_j - \mathbf{x}_i$",
-             color="tab:olive", fontsize=12, ha="left", va="center")
-    arrow(geo, c, 0.6 * n, "tab:blue", r"$\mathbf{n}$ (from $i$ to $j$)", at=(0.0, 0.42), width=2.2)
-    arrow(geo, c, 0.6 * t, "tab:green", r"$\mathbf{t} = (-n_y, n_x)$", at=(-0.2, 0.2), width=2.2)
+             color="tab:olive", fontsize=15, ha="left", va="center")
+    arrow(geo, c, 0.6 * n, "tab:blue", r"$\mathbf{n}$: from $i$ to $j$", at=(0.3, 0.45), width=2.2)
+    arrow(geo, c, 0.6 * t, "tab:green", r"$\mathbf{t} = (-n_y, n_x)$", at=(-0.5, 0.1), width=2.2)
     geo.plot(*c, "o", color="k", ms=4)
-    geo.text(c[0] - 0.22, c[1] - 0.08, r"$\mathbf{c}$", fontsize=12)
+    geo.text(c[0] - 0.22, c[1] - 0.08, r"$\mathbf{c}$", fontsize=15)
     cw, nw = net.points[floor], net.basis[floor][0]
-    arrow(geo, cw, 0.6 * nw, "tab:blue", r"$\mathbf{n}$: wall ($i$) into particle ($j$)", at=(0.95, 0.12),
-          width=2.2)
-    arrow(geo, cw, 0.6 * net.basis[floor][1], "tab:green", r"$\mathbf{t}$", at=(0.0, 0.15), width=2.2)
+    arrow(geo, cw, 0.6 * nw, "tab:blue", width=2.2)
+    geo.text(*(cw + [-0.08, 0.5]), "$\\mathbf{n}$: wall ($i$)\ninto particle ($j$)", color="tab:blue", fontsize=12,
+             ha="right", va="center")
+    arrow(geo, cw, 0.6 * net.basis[floor][1], "tab:green", r"$\mathbf{t}$", at=(0.0, 0.13), width=2.2)
 
     # forces: the reaction on j and its opposite on i, the wall reactions, the loads
     scene(frc, net, "signs: forces of the static solution")
@@ -137,10 +138,10 @@ def main() -> None:
         if not net.is_wall_contact[a]:
             arrow(frc, net.points[a], -f, "tab:red", width=3.0)
     frc.text(*(c + r[pair, 0] * n * scale + [-0.45, 0.3]), r"$r_n\,\mathbf{n}$ on $j$", color="tab:red",
-             fontsize=12, ha="center")
+             fontsize=15, ha="center")
     frc.text(*(c - r[pair, 0] * n * scale + [-0.5, -0.1]), r"$-r_n\,\mathbf{n}$ on $i$", color="tab:red",
-             fontsize=12, ha="center")
-    frc.text(*(cw + [0.12, 0.3]), r"$r_n\,\mathbf{n}$ on the particle", color="tab:red", fontsize=10,
+             fontsize=15, ha="center")
+    frc.text(*(cw + [0.12, 0.3]), r"$r_n\,\mathbf{n}$ on the particle", color="tab:red", fontsize=13,
              ha="left")
     for k, x in enumerate(net.positions):
         arrow(frc, x, net.loads[k] * scale, "tab:purple",
@@ -150,7 +151,7 @@ def main() -> None:
              r"(the contact forces on each particle balance its load $\mathbf{F}$)." + "\n"
              f"Here $r_n$ = {', '.join(f'{v:.2f}' for v in r[:, 0])} N (floor, left, $i$-$j$, right); "
              f"max $|H r + F|$ = {np.abs(residual).max():.0e} N; $h$ = {s.h} (isostatic: the solution is unique).",
-             fontsize=11, ha="center", va="bottom")
+             fontsize=13, ha="center", va="bottom")
     print("wrote", plotting.save_figure(fig, Path(args.out) / "conventions.png"))
 
 

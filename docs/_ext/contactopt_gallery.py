@@ -9,6 +9,7 @@ functions of an importable module, not of conf.py, so that Sphinx can pickle its
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,8 @@ def example_argv(gallery_conf: dict[str, Any], script_vars: dict[str, Any]) -> l
     out = _out_dir(src)
     shutil.rmtree(out, ignore_errors=True)
     out.mkdir(parents=True)
-    return ["--out", str(out)]
+    # relative to the script's folder, where sphinx-gallery runs it: the pages show no machine's paths
+    return ["--out", os.path.relpath(out, src.parent)]
 
 
 def saved_figures(block: Any, block_vars: dict[str, Any], gallery_conf: dict[str, Any]) -> str:
@@ -47,3 +49,17 @@ def saved_figures(block: Any, block_vars: dict[str, Any], gallery_conf: dict[str
         seen.add(src.name)
         paths.append(str(dest))
     return figure_rst(paths, gallery_conf["src_dir"])
+
+
+class TasksThenFigures:
+    """Gallery order: the task examples by file name, then the paper's figure scripts (``fig*.py``)."""
+
+    def __init__(self, src_dir: str) -> None:
+        self.src_dir = src_dir
+
+    def __repr__(self) -> str:
+        return "TasksThenFigures"
+
+    def __call__(self, filename: str) -> tuple[bool, str]:
+        name = Path(filename).name
+        return name.startswith("fig"), name
