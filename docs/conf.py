@@ -92,7 +92,9 @@ sphinx_gallery_conf = {
     # put the docs build (CI, 2 cores) far beyond a few minutes; they are in the gallery as source
     # pages, not run. The pattern is searched in the full path: a basename not starting with "fig".
     "filename_pattern": r"[\\/](?!fig)[^\\/]+\.py$",
-    "ignore_pattern": r"__init__\.py",
+    # Not in the gallery: pytest files (examples/test_*.py show how to test a solver with contactopt.testing;
+    # run as scripts they only define tests, and docs/testing.md presents them).
+    "ignore_pattern": r"__init__\.py|(^|[\\/])test_[^\\/]*\.py$",
     # scripts with --out write under _build, and their page shows the figures they saved
     # (docs/_ext/contactopt_gallery.py)
     "reset_argv": "contactopt_gallery.example_argv",
@@ -100,6 +102,7 @@ sphinx_gallery_conf = {
     "download_all_examples": False,
     "remove_config_comments": True,
     "show_memory": False,
+    "write_computation_times": False,  # the build log prints them; no pages that go stale
     "abort_on_example_error": False,
     "only_warn_on_example_error": False,
     "capture_repr": (),
