@@ -74,7 +74,7 @@ autosummary_context = {"front_door": sorted(contactopt.__all__)}
 # listed when the checkout has it. The page is written here, before Sphinx collects the sources, so
 # that autosummary generates its entries; it is a build product (.gitignore).
 API_MODULES = ["contactopt.library", "contactopt.md", "contactopt.contact", "contactopt.static", "contactopt.io",
-               "contactopt.plotting", "contactopt.sweep", "contactopt.testing"]
+               "contactopt.plotting", "contactopt.sweep", "contactopt.reproduce", "contactopt.testing"]
 _present = [m for m in API_MODULES if (ROOT / Path(*m.split("."))).with_suffix(".py").exists()
             or (ROOT / Path(*m.split(".")) / "__init__.py").exists()]
 _page = ["Subpackages and modules", "=======================", "", ".. autosummary::", "   :toctree: gen",

@@ -64,3 +64,22 @@ def test_readme_tour_runs(tmp_path: Path) -> None:
     assert "ContactNetwork(dim=2, n_particles=2400" in out
     assert "rank(H) =" in out and "force indeterminacy h =" in out
     assert "infeasible" in out  # the disk on a slope has no static solution
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("fig*.py")))
+def test_figure_example_reproduces_its_figure(script: str) -> None:
+    """One script per figure of the paper (run in full by the slow ``reproduce all`` test): it names a
+    figure ``contactopt reproduce`` knows, the one of its file name, under a gallery title."""
+    import ast
+
+    from contactopt.reproduce import FIGURES
+
+    tree = ast.parse((EXAMPLES / script).read_text())
+    doc = ast.get_docstring(tree) or ""
+    title, underline = doc.splitlines()[:2]
+    assert title.startswith("Fig. ") and underline == "=" * len(title)
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call) and getattr(n.func, "id", "") == "reproduce"]
+    assert len(calls) == 1
+    figure = calls[0].args[0].value  # type: ignore[attr-defined]
+    assert figure in FIGURES and script.startswith(figure + "_")
+    assert len(FIGURES) - 1 == len(list(EXAMPLES.glob("fig*.py")))  # every figure but eq89 has its script

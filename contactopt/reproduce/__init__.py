@@ -17,6 +17,7 @@ Long runs print progress lines, write checkpoints, and stop cleanly on Ctrl-C;
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import asdict
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -59,6 +60,8 @@ def reproduce(
     -------
     Report
         Also written to ``out`` (after every figure, so an interruption keeps the finished ones).
+        Warnings raised while a figure is measured (e.g. a fit over too few contacts) are kept in its
+        section's ``notes`` instead of being printed.
 
     Raises
     ------
@@ -81,7 +84,12 @@ def reproduce(
     for name in names:
         log(f"{name}: start")
         t0 = time.perf_counter()
-        sec = FIGURES[name](ctx)
+        with warnings.catch_warnings(record=True) as caught:  # kept in the report, beside the rows they qualify
+            warnings.simplefilter("always")
+            sec = FIGURES[name](ctx)
+        for w in caught:
+            if str(w.message) not in sec.notes:
+                sec.notes.append(str(w.message))
         sec.seconds = time.perf_counter() - t0
         report.sections.append(sec)
         report.runs = runs.summary()

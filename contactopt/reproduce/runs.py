@@ -68,7 +68,7 @@ class Sizes:
 
 
 SIZES: dict[str, Sizes] = {
-    "small": Sizes(biaxial=600, uniaxial=400, shear=400, lattice=(60, 40), simple_shear=400, periods=4,
+    "small": Sizes(biaxial=500, uniaxial=250, shear=300, lattice=(60, 40), simple_shear=400, periods=4,
                    bounds_sample=100),
     "paper": Sizes(biaxial=4000, uniaxial=4000, shear=3000, lattice=(150, 100), simple_shear=1000, periods=8,
                    bounds_sample=300),
