@@ -995,3 +995,142 @@ def plot_backbone(
         ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(1.02, 0.0), fontsize=8, borderaxespad=0.0,
                   title="removed: reason", title_fontsize=8)
     return ax
+
+
+# ---------------------------------------------------------- solver comparison (contactopt.suite)
+_METHOD_MARKERS = "osD^vP*Xh<>p"
+
+
+def _method_style(k: int) -> dict[str, Any]:
+    """Colour and marker of the ``k``-th method (the same in every comparison figure of one suite)."""
+    return {"color": f"C{k % 10}", "marker": _METHOD_MARKERS[k % len(_METHOD_MARKERS)]}
+
+
+def plot_time_vs_size(points: Mapping[str, tuple[Sequence[float], Sequence[float], Sequence[bool], Sequence[str]]],
+                      ax: Axes | None = None, title: str | None = None) -> Axes:
+    """Solve time versus problem size, one colour and marker per method, log--log.
+
+    Parameters
+    ----------
+    points : mapping method -> (sizes, times, solved, series)
+        Problem sizes (unknowns, contacts times unknowns per contact), times in
+        seconds, whether contactopt's check passed, and the series of each
+        problem (a generator family: problems of increasing size). Solved
+        points are filled and joined in order of size within their series;
+        the others are drawn hollow, unjoined.
+    ax : Axes, optional
+    title : str, optional
+
+    Returns
+    -------
+    Axes
+    """
+    ax = new_axes() if ax is None else ax
+    for k, (label, (sizes, times, solved, series)) in enumerate(points.items()):
+        st = _method_style(k)
+        n, t, ok = (np.asarray(sizes, dtype=float), np.asarray(times, dtype=float),
+                    np.asarray(solved, dtype=bool))
+        good = ok & np.isfinite(t) & (t > 0)
+        group = np.asarray(series, dtype=object)
+        for j, g in enumerate(dict.fromkeys(group[good])):
+            sel = good & (group == g)
+            order = np.argsort(n[sel], kind="stable")
+            ax.plot(n[sel][order], t[sel][order], "-", lw=1.1, ms=5, label=label if j == 0 else "_nolegend_", **st)
+        if not good.any():
+            ax.plot([], [], "-", lw=1.1, ms=5, label=label, **st)
+        bad = ~ok & np.isfinite(t) & (t > 0)
+        if bad.any():
+            ax.plot(n[bad], t[bad], ls="none", ms=6, mfc="none", mew=1.0, **st)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("problem size n (unknowns: contacts × components)")
+    ax.set_ylabel("solve time (s)")
+    ax.grid(True, which="major", lw=0.4, color="0.85")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+              title="filled: solved\nhollow: not solved", title_fontsize=7)
+    if title is not None:
+        ax.set_title(_notation(title), fontsize=10)
+    return ax
+
+
+def plot_residual_history(histories: Mapping[str, tuple[Sequence[float], Sequence[float]]],
+                          tol: float | None = None, ax: Axes | None = None, ylabel: str = "residual",
+                          title: str | None = None) -> Axes:
+    """Residual versus iteration, one curve per method, logarithmic residual axis.
+
+    Parameters
+    ----------
+    histories : mapping method -> (iterations, residuals)
+        Each method's own iteration count (sweeps, convex solves, proximal
+        iterations) and its residual there. Both axes are logarithmic: the
+        start (iteration 0) is not drawn, zero residuals are drawn at the
+        axis floor.
+    tol : float, optional
+        Target tolerance, drawn as a dashed line.
+    ax : Axes, optional
+    ylabel : str
+        The residual's name (dimensionless).
+    title : str, optional
+
+    Returns
+    -------
+    Axes
+    """
+    ax = new_axes() if ax is None else ax
+    positive = [float(v) for _, res in histories.values() for v in res if v > 0 and np.isfinite(v)]
+    floor = min(positive + ([tol] if tol else [])) / 10 if positive else 1e-16
+    for k, (label, (its, res)) in enumerate(histories.items()):
+        st = _method_style(k)
+        x = np.asarray(its, dtype=float)
+        y = np.maximum(np.asarray(res, dtype=float), floor)[x >= 1]
+        x = x[x >= 1]
+        ax.plot(x, y, "-", lw=1.2, ms=3.5, markevery=max(1, len(y) // 15), label=label,
+                **st)
+    if tol:
+        ax.axhline(tol, color="0.3", lw=0.9, ls="--", label=f"tolerance {tol:g}")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("iteration (each method's own: sweeps, convex or proximal iterations)")
+    ax.set_ylabel(_notation(ylabel))
+    ax.grid(True, which="major", lw=0.4, color="0.85")
+    ax.legend(fontsize=7, loc="upper right")
+    if title is not None:
+        ax.set_title(_notation(title), fontsize=10)
+    return ax
+
+
+def plot_performance_profile(tau: ArrayLike, rho: Mapping[str, ArrayLike], ax: Axes | None = None,
+                             title: str | None = None) -> Axes:
+    """Dolan--Moré performance profile: fraction of problems solved within a factor tau of the best time.
+
+    Parameters
+    ----------
+    tau : (k,) array_like
+        Increasing factors >= 1 (:func:`contactopt.suite.performance_profile`).
+    rho : mapping method -> (k,) array_like
+        ``rho_m(tau)`` in [0, 1], drawn as a step function (constant after each tau).
+    ax : Axes, optional
+    title : str, optional
+
+    Returns
+    -------
+    Axes
+    """
+    ax = new_axes() if ax is None else ax
+    t = np.asarray(tau, dtype=float)
+    for k, (label, values) in enumerate(rho.items()):
+        st = _method_style(k)
+        ax.step(t, np.asarray(values, dtype=float), where="post", lw=1.4, color=st["color"], label=label)
+    ax.set_xscale("log", base=2)
+    ax.set_xlim(1.0, max(2.0, float(t.max()) if t.size else 2.0))
+    ax.set_ylim(0.0, 1.03)
+    ax.set_xlabel("τ (time within a factor τ of the best method's)")
+    ax.set_ylabel("fraction of problems solved ρ(τ)")
+    ax.grid(True, which="major", lw=0.4, color="0.85")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    if title is not None:
+        ax.set_title(_notation(title), fontsize=10)
+    return ax
+
+
+__all__ += ["plot_time_vs_size", "plot_residual_history", "plot_performance_profile"]
