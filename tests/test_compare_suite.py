@@ -242,3 +242,15 @@ def test_cli_bad_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
 def test_unknown_method_is_an_option_error() -> None:
     with pytest.raises(OptionError, match="available"):
         cs.check_options(["fastest"], None)
+
+
+def test_a_verified_mechanism_is_the_answer_without_equilibrium() -> None:
+    from contactopt.library import disk_on_slope
+
+    net = disk_on_slope(mu=0.0)  # a frictionless disk on a slope: no static solution
+    assert net.meta["expected"]["feasible"] is False
+    prob = cs._static("slope", "static", "disk_on_slope()", net, None)
+    run = cs.run_suite([prob], methods=["clarabel/feasibility", "clarabel/nnls", "transfer"], histories=False)
+    for r in run.rows:
+        assert r["status"] == "infeasible" and r["solved"] and r["residual"] > 1e-3
+    assert run.problems[0]["reference"] is None
