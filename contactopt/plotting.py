@@ -1084,7 +1084,7 @@ def plot_residual_history(histories: Mapping[str, tuple[Sequence[float], Sequenc
         x = np.asarray(its, dtype=float)
         y = np.maximum(np.asarray(res, dtype=float), floor)[x >= 1]
         x = x[x >= 1]
-        ax.plot(x, y, "-", lw=1.2, ms=3.5, markevery=0.1, label=label,
+        ax.plot(x, y, "-", lw=1.2, ms=3.5, markevery=0.1 if x.size > 2 else None, label=label,
                 **st)
     if tol:
         ax.axhline(tol, color="0.3", lw=0.9, ls="--", label=f"tolerance {tol:g}")

@@ -541,9 +541,9 @@ def performance_profile(times: Mapping[str, ArrayLike], taus: ArrayLike | None =
 
     Examples
     --------
-    >>> tau, rho = performance_profile({"a": [1.0, 4.0], "b": [2.0, float("inf")]}, taus=[1, 2])
-    >>> rho["a"].tolist(), rho["b"].tolist()
-    ([0.5, 1.0], [0.0, 0.5])
+    >>> tau, rho = performance_profile({"a": [1.0, 4.0], "b": [2.0, 3.0], "c": [1.5, float("inf")]}, taus=[1, 2])
+    >>> rho["a"].tolist(), rho["b"].tolist(), rho["c"].tolist()
+    ([0.5, 1.0], [0.5, 1.0], [0.0, 0.5])
     """
     names = list(times)
     if not names:
@@ -694,18 +694,20 @@ def run_suite(problems: Sequence[SuiteProblem], items: Sequence[str] = (), metho
         run.problems = [p for p in run.problems if p["done"]]
         names = {p["name"] for p in run.problems}
         run.rows = [r for r in run.rows if r["problem"] in names]
+        _histories(run, [p for p in problems if p.name in names], None, measure=False)
     return run
 
 
-def _histories(run: SuiteRun, problems: Sequence[SuiteProblem], progress: Callable[[str], None] | None) -> None:
-    """Mark the largest problem of each kind as the plotted one; measure NSGS's history there."""
+def _histories(run: SuiteRun, problems: Sequence[SuiteProblem], progress: Callable[[str], None] | None,
+               measure: bool = True) -> None:
+    """Mark the largest problem of each kind as the plotted one; with ``measure``, NSGS's history there."""
     for kind in run.kinds():
         mine = [p for p in problems if p.kind == kind]
         big = max(mine, key=lambda p: p.n_unknowns)
         next(i for i in run.problems if i["name"] == big.name)["history_plotted"] = True
         row = next((r for r in run.rows if r["problem"] == big.name and r["method"] == "nsgs"
                     and r["iterations"]), None)
-        if row is not None and isinstance(big.problem, ContactProblem):
+        if measure and row is not None and isinstance(big.problem, ContactProblem):
             if progress is not None:
                 progress(f"nsgs residual history on {big.name} ({row['iterations']} sweeps)")
             row["history"] = nsgs_history(big.problem, int(row["iterations"]), run.tol["contact"])

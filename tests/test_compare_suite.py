@@ -121,6 +121,7 @@ def test_ctrl_c_keeps_the_problems_finished(monkeypatch: pytest.MonkeyPatch) -> 
     assert [p["name"] for p in run.problems] == [probs[0].name]
     assert {r["problem"] for r in run.rows} == {probs[0].name} and len(run.rows) == 2
     assert "Interrupted" in cs.markdown(run)
+    assert run.problems[0]["history_plotted"]  # the residual figure shows the largest problem finished
 
 
 def test_performance_profile_hand_table() -> None:
