@@ -94,7 +94,7 @@ Results
 -------
 :func:`run_suite` returns a :class:`SuiteRun`; :meth:`SuiteRun.to_json`
 keys: ``suite`` (the items), ``tol`` (``static``, ``contact``), ``max_iter``
-(cap per method), ``complete`` (False when interrupted), ``problems``
+(per kind, the cap of each method; null: the method's own), ``complete`` (False when interrupted), ``problems``
 (``name``, ``kind``, ``family``, ``source``, ``dim``, ``n_contacts``,
 ``m``, ``n_unknowns``, ``friction``, ``reference`` (the row label of the
 reference, or null), ``agreement_measure``, ``history_plotted``), ``rows``
@@ -150,11 +150,10 @@ CONTACT_ORDER: tuple[str, ...] = tuple(CONTACT_METHODS)
 SUITES = ("small", "static", "contact", "all")
 TOL = {"static": 1e-6, "contact": 1e-8}
 """Default suite tolerance per kind (those of :func:`solve_static` and ``benchmarks/cd_fclib.py``)."""
-MAX_ITER: dict[str, int | None] = {"transfer": 20000, "transfer_accel": 20000, "nsgs": 20000, "newton": 1000,
-                                   "clarabel": 100, "osqp": None, "lemke": None}
-"""Iteration caps of the suite (None: the method's own). Static OSQP keeps its own cap; contact clarabel and
-osqp count convex solves of the fixed point, capped at 100 (``benchmarks/cd_fclib.py``'s caps)."""
-CONTACT_OSQP_MAX_ITER = 100
+MAX_ITER: dict[str, dict[str, int]] = {"static": {"transfer": 20000, "transfer_accel": 20000},
+                                       "contact": {"nsgs": 20000, "newton": 1000, "clarabel": 100, "osqp": 100}}
+"""Iteration caps of the suite per kind and method (the others: the method's own): sweeps of the relaxations
+and of NSGS, Newton steps, convex solves of the contact fixed point (``benchmarks/cd_fclib.py``'s caps)."""
 BOUNDS_MAX_CONTACTS = 300
 """Largest static problem whose answers are checked against the force bounds (2 n_c LPs)."""
 CD_DT = 1e-3
@@ -323,6 +322,9 @@ def suite_problems(items: Sequence[str], progress: Callable[[str], None] | None 
                 rel = spec if what == "dem" else f"fclib/{spec}"
                 p = _file(str(_data(rel, item)))
                 p.family = "DEM export" if what == "dem" else "FCLIB"
+            names = {q.name for q in out}
+            if p.name in names:  # the same file twice, or two files of one name: rows are keyed by name
+                p.name = next(f"{p.name}#{j}" for j in range(2, len(out) + 2) if f"{p.name}#{j}" not in names)
             out.append(p)
             if progress is not None:
                 progress(f"problem {len(out)}: {p.name} ({p.kind}, {p.family}, {p.n_contacts} contacts, m = {p.m})")
@@ -361,13 +363,7 @@ def check_options(methods: Sequence[str] | None, tol: float | None) -> set[str]:
 
 
 def _cap(method: str, kind: str, max_iter: int | None) -> int | None:
-    if max_iter is not None:
-        return max_iter
-    if kind == "contact" and method == "osqp":
-        return CONTACT_OSQP_MAX_ITER
-    if kind == "static" and method == "clarabel":
-        return None
-    return MAX_ITER.get(method)
+    return max_iter if max_iter is not None else MAX_ITER[kind].get(method)
 
 
 # ------------------------------------------------------------------ one row
@@ -615,7 +611,8 @@ class SuiteRun:
         for kind in self.kinds():
             tau, rho = self.profile(kind)
             prof[kind] = {"tau": tau.tolist(), "rho": {k: v.tolist() for k, v in rho.items()}}
-        caps = {k: self.max_iter for k in MAX_ITER} if self.max_iter is not None else dict(MAX_ITER)
+        caps = {kind: {lab.split("/")[0]: _cap(lab.split("/")[0], kind, self.max_iter) for lab in method_labels(kind)}
+                for kind in MAX_ITER}
         return _finite({"suite": self.items, "tol": self.tol, "max_iter": caps, "complete": self.complete,
                         "problems": [{k: v for k, v in p.items() if k != "done"} for p in self.problems],
                         "rows": self.rows, "summary": self.summary(), "profile": prof})

@@ -217,6 +217,12 @@ def test_cli_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     assert main(["compare", "--suite", fclib, "--json", "--methods", "nsgs", "clarabel"]) == 0
     got = json.loads(capsys.readouterr().out)
     assert [p["kind"] for p in got["problems"]] == ["contact"] and got["rows"][0]["solved"]
+    assert got["max_iter"]["contact"]["nsgs"] == 20000 and got["max_iter"]["static"]["clarabel"] is None
+
+
+def test_the_same_file_twice_gets_two_names() -> None:
+    f = str(FCLIB / "CubeH8.hdf5")
+    assert [p.name for p in cs.suite_problems([f, f])] == ["CubeH8.hdf5", "CubeH8.hdf5#2"]
 
 
 @pytest.mark.parametrize("argv, says", [
