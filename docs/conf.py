@@ -70,19 +70,6 @@ numpydoc_validation_checks: set[str] = set()
 # instead of documenting them twice (_templates/autosummary/module.rst)
 autosummary_context = {"front_door": sorted(contactopt.__all__)}
 
-# The subpackages and modules with their own page (each lists its __all__). contactopt.testing is
-# listed when the checkout has it. The page is written here, before Sphinx collects the sources, so
-# that autosummary generates its entries; it is a build product (.gitignore).
-API_MODULES = ["contactopt.library", "contactopt.md", "contactopt.contact", "contactopt.static", "contactopt.io",
-               "contactopt.plotting", "contactopt.sweep", "contactopt.reproduce", "contactopt.testing"]
-_present = [m for m in API_MODULES if (ROOT / Path(*m.split("."))).with_suffix(".py").exists()
-            or (ROOT / Path(*m.split(".")) / "__init__.py").exists()]
-_page = ["Subpackages and modules", "=======================", "", ".. autosummary::", "   :toctree: gen",
-         "", *[f"   {m}" for m in _present], ""]
-_api_modules = HERE / "api_modules.rst"
-if not _api_modules.exists() or _api_modules.read_text() != "\n".join(_page):
-    _api_modules.write_text("\n".join(_page))
-
 # --------------------------------------------------------------------------- gallery
 sphinx_gallery_conf = {
     "examples_dirs": str(ROOT / "examples"),
@@ -124,18 +111,5 @@ def _check_api_page(app, config) -> None:  # type: ignore[no-untyped-def]
                                             ", contactopt.".join(missing))
 
 
-# Pages of the user guide that other parts of the package add: listed in index.md's toctree, dropped
-# from it while the checkout does not have them.
-OPTIONAL_PAGES = ("testing", "compare")
-
-
-def _optional_pages(app, docname: str, source: list[str]) -> None:  # type: ignore[no-untyped-def]
-    if docname == "index":
-        for page in OPTIONAL_PAGES:
-            if not (HERE / f"{page}.md").exists():
-                source[0] = re.sub(rf"^{page}\n", "", source[0], flags=re.M)
-
-
 def setup(app):  # type: ignore[no-untyped-def]
     app.connect("config-inited", _check_api_page)
-    app.connect("source-read", _optional_pages)

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import asdict
 from collections.abc import Callable, Sequence
+from dataclasses import asdict
 from pathlib import Path
 
 from ..errors import OptionError

@@ -121,6 +121,11 @@ def _err(fit: FitResult, key: str) -> float:
     return float(fit.stderr.get(key, math.nan))
 
 
+def _stderr(v: np.ndarray) -> float:
+    """Standard error of the mean over records (NaN for one record)."""
+    return float(np.std(v, ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
+
+
 def _tail_note(fit: FitResult) -> str:
     if not fit.defined:
         return fit.message
@@ -272,7 +277,7 @@ def fig7(ctx: Context) -> Section:
             sec.notes.append(f"system {system}: no network recorded at strains {SHEAR_WINDOW}; "
                              f"the run ended at strain {float(run.network.meta.get('strain', math.nan)):.3f}")
             continue
-        zm, ze = float(np.mean(z)), float(np.std(z, ddof=1) / math.sqrt(len(z))) if len(z) > 1 else math.nan
+        zm, ze = float(np.mean(z)), _stderr(np.asarray(z))
         lo, hi = ACCEPT["z"]
         sec.rows.append(Row("force-carrying z", f"CD shear {system}", zm, ze, f"{SHEAR_Z[system]}",
                             (SHEAR_Z[system] + lo, SHEAR_Z[system] + hi), SHEAR_WINDOW, len(recs),
@@ -327,7 +332,8 @@ def fig8(ctx: Context) -> Section:
         "min_norm (unique)": solve_static(net, formulation="min_norm", method="clarabel"),
         "highs feasibility (LP vertex)": solve_static(net, formulation="feasibility", method="highs"),
     }
-    table = []
+    table: list[dict[str, Any]] = []
+    betas: list[float] = []
     samples, fits = {}, {}
     for name, res in selections.items():
         solved = res.status.value in ("solved", "inaccurate")
@@ -343,7 +349,8 @@ def fig8(ctx: Context) -> Section:
                       "beta stderr": _err(tail, "beta") if tail else math.nan,
                       "weak fraction": rows[1].value, "contacts with N > 0": smp.x.size})
         samples[name.split(" (")[0]], fits[name.split(" (")[0]] = smp, f[:1]
-    betas = [row["beta"] for row in table if math.isfinite(row["beta"])]
+        if tail is not None:
+            betas.append(tail["beta"])
     if betas:
         sec.rows.append(Row("beta spread over the selections (max - min)", "Fig. 8 lattice",
                             max(betas) - min(betas), n=len(betas),
@@ -387,14 +394,13 @@ def fig9(ctx: Context) -> Section:
     at1 = [c.at(1.0) for c in curves]
     share = np.array([a["q_below"] / c.q_over_p for a, c in zip(at1, curves)])
     pw = np.array([a["p_below"] for a in at1])
-    err = (lambda v: float(np.std(v, ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan)
     sec.rows += [
-        Row("q/p", "MD simple shear", qp, err(np.array([c.q_over_p for c in curves])), "-", n=len(recs),
+        Row("q/p", "MD simple shear", qp, _stderr(np.array([c.q_over_p for c in curves])), "-", n=len(recs),
             error_kind="records"),
-        Row("share of q/p carried by N < <N>: q(1)/q", "MD simple shear", float(share.mean()), err(share),
+        Row("share of q/p carried by N < <N>: q(1)/q", "MD simple shear", float(share.mean()), _stderr(share),
             "~0 (weak forces carry no shear stress)", ACCEPT["weak_q_share"], (0.0, 1.0), len(recs),
             "", "records"),
-        Row("share of p carried by N < <N>: p(1)/p", "MD simple shear", float(pw.mean()), err(pw), "-",
+        Row("share of p carried by N < <N>: p(1)/p", "MD simple shear", float(pw.mean()), _stderr(pw), "-",
             n=len(recs), error_kind="records"),
     ]
     ax = cp.plot_shear_contribution(avg, title=f"MD simple shear, mean of {len(recs)} networks")

@@ -167,10 +167,10 @@ def markdown(report: Report) -> str:
     if report.runs:
         lines += ["## Runs", "", "| run | engine | protocol | particles | contacts | status | steps | seconds |",
                   "|---|---|---|---|---|---|---|---|"]
-        for name, r in report.runs.items():
-            lines.append(f"| {name} | {r.get('engine')} | {r.get('protocol')} | {r.get('n_particles')} | "
-                         f"{r.get('n_contacts')} | {r.get('status')} | {r.get('steps')} | "
-                         f"{_num(r.get('seconds'), '.1f')} |")
+        for name, info in report.runs.items():
+            lines.append(f"| {name} | {info.get('engine')} | {info.get('protocol')} | {info.get('n_particles')} | "
+                         f"{info.get('n_contacts')} | {info.get('status')} | {info.get('steps')} | "
+                         f"{_num(info.get('seconds'), '.1f')} |")
         lines.append("")
     lines += [f"Total time {report.seconds:.1f} s.", ""]
     return "\n".join(lines)
