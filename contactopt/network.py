@@ -588,6 +588,58 @@ class ContactNetwork:
             raise NetworkError(f"gravity: expected a ({self.dim},) vector, got shape {gv.shape}")
         return self.replace(loads=self.loads + self.masses[:, None] * gv)
 
+    _FLOAT_FIELDS = ("positions", "velocities", "spins", "loads", "normals", "points", "gaps", "mu", "forces")
+
+    def _derived(self, **changes: Any) -> ContactNetwork:
+        """:meth:`replace` without its checks, for contactopt's own derived networks.
+
+        Only for callers whose changes keep every invariant :meth:`__init__`
+        checks (a contact-dynamics step: detected pairs in canonical order and
+        without duplicates, finite arrays of the right shapes, ``mu`` and
+        ``forces`` with one row per contact). When ``positions``, ``pairs`` or
+        ``cell`` change and no ``normals`` are given, the geometry is
+        recomputed by the formulas of :meth:`__init__`, so that the result is
+        bit for bit the validated one; ``forces`` are padded to ``dim`` columns
+        as there. Measured: about 1 ms against 6-9 ms for :meth:`replace` of a
+        700-contact network (the checks are many small numpy calls).
+        """
+        new = object.__new__(ContactNetwork)
+        new.__dict__.update(self.__dict__)
+        new.meta = dict(changes.pop("meta", self.meta))
+        new.repairs = []
+        new._basis = None
+        geometry = changes.get("normals") is None and any(k in changes for k in ("positions", "pairs", "cell"))
+        for key, value in changes.items():
+            if value is not None and key in self._FLOAT_FIELDS:
+                value = np.array(value, dtype=float)
+            elif value is not None and key in ("pairs", "shifts"):
+                value = np.array(value, dtype=np.int64)
+            elif key == "boundaries":
+                value = tuple(value)
+            setattr(new, key, value)
+        n_c = new.pairs.shape[0]
+        if np.ndim(new.mu) == 0 or new.mu.shape[0] != n_c:
+            new.mu = np.broadcast_to(np.asarray(new.mu, dtype=float), (n_c,)).copy()
+        if new.forces is not None:
+            if new.forces.ndim == 1:
+                new.forces = new.forces[:, None]
+            if new.forces.shape[1] < new.dim:
+                new.forces = np.hstack([new.forces, np.zeros((n_c, new.dim - new.forces.shape[1]))])
+        if geometry:
+            shifts = changes.get("shifts")
+            nrm, gap, geo_shift = new._geometry(new.pairs, None if shifts is None else new.shifts)
+            new.normals = nrm
+            if changes.get("gaps") is None:
+                new.gaps = gap
+            if changes.get("points") is None:
+                j = new.pairs[:, 1]
+                pts = new.positions[j] + geo_shift * (0 if new.cell is None else new.cell.lengths)
+                new.points = pts - (new.radii[j] + 0.5 * new.gaps)[:, None] * nrm
+            new.shifts = geo_shift
+        for arr in new._arrays():
+            arr.flags.writeable = False
+        return new
+
     def subset_contacts(self, keep: ArrayLike) -> ContactNetwork:
         """A network with only the contacts selected by ``keep`` (bool mask or indices)."""
         idx = np.arange(self.n_contacts)[np.asarray(keep)]

@@ -188,3 +188,62 @@ def test_driven_floor_moves_and_carries_a_disk(theta):
     assert float(net.boundaries[0].point[1]) == pytest.approx(V * steps * dt, rel=1e-9)
     gap = float(net.positions[0, 1] - net.boundaries[0].point[1]) - 0.5
     assert gap == pytest.approx(-(1.0 - theta) * V * dt, abs=1e-12)
+
+
+def _pile(dim: int) -> ContactNetwork:
+    """Disks (2D, box) or spheres (3D, cylinder) on a jittered grid, nearly touching, under gravity."""
+    from contactopt import Cylinder
+
+    rng = np.random.default_rng(1)
+    grid = np.stack(np.meshgrid(*[np.arange(4)] * dim, indexing="ij"), -1).reshape(-1, dim) * 1.002
+    x = grid + 0.5 + rng.uniform(-1e-3, 1e-3, grid.shape)
+    if dim == 2:
+        bounds = [Wall([0.0, 0.0], [0.0, 1.0], name="floor"), Wall([0.0, 0.0], [1.0, 0.0], name="left"),
+                  Wall([4.01, 0.0], [-1.0, 0.0], name="right")]
+    else:
+        x[:, :2] -= 2.0
+        bounds = [Wall([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], name="floor"), Cylinder([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 2.9)]
+    g = np.zeros(dim)
+    g[-1] = -G
+    return ContactNetwork(x, rng.uniform(0.45, 0.5, len(x)), None, masses=np.ones(len(x)), boundaries=bounds,
+                          loads=np.tile(g, (len(x), 1)))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_unchecked_step_networks_give_the_validated_trajectory(dim, monkeypatch):
+    """The step's networks skip ContactNetwork's checks (ContactNetwork._derived): the trajectory is bit for
+    bit the one of validated networks (2D walls; 3D floor and cylinder, with friction and rotations)."""
+
+    def trajectory() -> list:  # type: ignore[type-arg]
+        net, step, out = _pile(dim), None, []
+        for _ in range(60):
+            step = cd_step(net, 1e-2, mu=0.4, e_n=0.2, previous=step)
+            net = step.network
+            out.append((net.positions, net.velocities, net.spins, step.impulses))
+        assert step is not None and step.network.n_contacts >= len(net.positions)  # a pile in contact
+        return out
+
+    fast = trajectory()
+    monkeypatch.setattr(ContactNetwork, "_derived", lambda self, **changes: self.replace(**changes))
+    for a, b in zip(fast, trajectory()):
+        for u, v in zip(a, b):
+            np.testing.assert_array_equal(u, v)
+
+
+def test_derived_network_equals_the_validated_one_in_a_periodic_cell():
+    from contactopt import PeriodicCell
+
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0, 4, (30, 3))
+    net = ContactNetwork(x, np.full(30, 0.45), None, cell=PeriodicCell([0, 0, 0], [4, 4, 4], [True, True, True]))
+    from contactopt import detect_pairs
+
+    pairs, shifts = detect_pairs(net.positions, net.radii, net.boundaries, net.cell, 0.2)
+    assert np.any(shifts)  # contacts across the cell
+    kw = dict(pairs=pairs, shifts=shifts, normals=None, points=None, gaps=None, forces=None, mu=0.3)
+    a, b = net._derived(**kw), net.replace(**kw)
+    moved = dict(positions=np.mod(x + 0.01, 4.0), normals=None, points=None, gaps=None, forces=np.ones(len(pairs)))
+    for u, v in ((a, b), (a._derived(**moved), b.replace(**moved))):
+        for name in ("pairs", "normals", "points", "gaps", "mu", "shifts", "forces", "positions"):
+            np.testing.assert_array_equal(getattr(u, name), getattr(v, name), err_msg=name)
+        assert not u.positions.flags.writeable

@@ -18,7 +18,8 @@ from contactopt.io.native import read_npz
 from contactopt.reproduce import Interrupted, Row, Sizes, reproduce
 from contactopt.reproduce.report import Report, Section, markdown, write_report
 
-TINY = Sizes(biaxial=30, uniaxial=40, shear=40, lattice=(10, 8), simple_shear=40, periods=1, bounds_sample=6)
+TINY = Sizes(biaxial=30, uniaxial=40, shear=40, lattice=(10, 8), simple_shear=40, periods=1, bounds_sample=6,
+             cd_tol=1e-4)
 
 
 def quiet(line: str) -> None:
@@ -69,8 +70,18 @@ def _interrupt_at(step: int):  # type: ignore[no-untyped-def]
     return log
 
 
-def test_interrupted_cd_run_resumes_to_the_same_network(tmp_path: Path) -> None:
-    whole = reproduce("fig1", size=TINY, out=tmp_path / "a", log=quiet)
+def test_fig1_fig2_and_an_interrupted_cd_run_resumed_to_the_same_network(tmp_path: Path) -> None:
+    whole = reproduce(["fig1", "fig2"], size=TINY, out=tmp_path / "a", log=quiet)
+    # fig2: CD and MD forces of the same protocol, each row computed from the network written
+    fig2 = whole.sections[1]
+    assert {r.system for r in fig2.rows} == {"CD biaxial", "MD biaxial"}
+    assert whole.runs["biaxial_cd"]["engine"] == "cd" and whole.runs["biaxial_md"]["engine"] == "md"
+    assert whole.runs["biaxial_cd"]["options"] == {"cd_tol": 1e-4}
+    md_net = read_npz(tmp_path / "a" / "networks" / "biaxial_md.npz")
+    weak = next(r for r in fig2.rows if r.system == "MD biaxial" and r.quantity.startswith("weak"))
+    assert weak.value == pytest.approx(np.mean(co.force_sample(md_net).x < 1.0))
+    assert (tmp_path / "a" / "fig2_distribution_linlog.png").stat().st_size > 0
+    # Ctrl-C in the CD run leaves a checkpoint; --resume finishes it bit for bit as the uninterrupted run
     with pytest.raises(Interrupted, match="--resume"):
         reproduce("fig1", size=TINY, out=tmp_path / "b", log=_interrupt_at(250))
     assert (tmp_path / "b" / "checkpoints" / "biaxial_cd.npz").is_file()
@@ -87,19 +98,8 @@ def test_interrupted_cd_run_resumes_to_the_same_network(tmp_path: Path) -> None:
     assert any("read back" in line for line in lines)
     # ... unless it was made with other parameters
     with pytest.raises(OptionError, match="other parameters"):
-        reproduce("fig1", size=Sizes(**{**TINY.__dict__, "biaxial": 31}), out=tmp_path / "b", resume=True, log=quiet)
-
-
-def test_fig2_cd_and_md_on_one_plot(tmp_path: Path) -> None:
-    rep = reproduce(["fig2"], size=TINY, out=tmp_path, log=quiet)
-    systems = {r.system for r in rep.sections[0].rows}
-    assert systems == {"CD biaxial", "MD biaxial"}
-    assert rep.runs["biaxial_cd"]["engine"] == "cd" and rep.runs["biaxial_md"]["engine"] == "md"
-    md_net = read_npz(tmp_path / "networks" / "biaxial_md.npz")
-    weak = next(r for r in rep.sections[0].rows if r.system == "MD biaxial" and r.quantity.startswith("weak"))
-    x = co.force_sample(md_net).x
-    assert weak.value == pytest.approx(np.mean(x < 1.0))
-    assert (tmp_path / "fig2_distribution_linlog.png").stat().st_size > 0
+        reproduce("fig1", size=Sizes(**{**TINY.__dict__, "cd_tol": 1e-5}), out=tmp_path / "b", resume=True,
+                  log=quiet)
 
 
 @pytest.mark.parametrize("argv, expect", [

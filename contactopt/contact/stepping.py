@@ -161,14 +161,16 @@ def cd_step(
     pairs, shifts = detect_pairs(network.positions, network.radii, network.boundaries, network.cell, margin)
     n_p, n_bodies = network.n_particles, network.n_bodies
     wall = pairs[:, 0] >= n_p
-    cand = network.replace(pairs=pairs, shifts=shifts if network.cell is not None else None, normals=None,
-                           points=None, gaps=None, forces=None, mu=np.where(wall, mu_w, mu),
-                           meta={**network.meta, "mu_source": "argument"})
+    # detected pairs are canonical and unique: the step's networks skip the checks (ContactNetwork._derived)
+    cand = network._derived(pairs=pairs, shifts=shifts if network.cell is not None else None, normals=None,
+                            points=None, gaps=None, forces=None, mu=np.where(wall, mu_w, mu),
+                            meta={**network.meta, "mu_source": "argument"})
     # predicted gaps: active when the contact closes within the step, to GAP_TOL mean radii (a resting
     # contact's gap is zero up to round-off)
     active = cand.gaps + dt * np.minimum(_normal_velocity(cand, friction), 0.0) <= GAP_TOL * float(
         np.mean(network.radii))
-    net = cand.subset_contacts(active) if cand.n_contacts else cand
+    net = cand._derived(**{k: getattr(cand, k)[active] for k in ("pairs", "normals", "points", "gaps", "mu",
+                                                                 "shifts")}) if cand.n_contacts else cand
     t1 = time.perf_counter()
     dofs = dof_map(net, friction)
     m = net.dim if friction else 1
@@ -203,8 +205,8 @@ def cd_step(
         moving = np.array([kind != "fixed" for kind in b.dofs])
         nb = _moved(b, dt * vb_mid * moving)
         bounds.append(dataclasses.replace(nb, velocity=vb) if np.any(sel) else nb)
-    out = net.replace(positions=x, velocities=vel, spins=spins, boundaries=bounds, normals=None, points=None,
-                      gaps=None, forces=r.reshape(-1, m) / dt if net.n_contacts else None)
+    out = net._derived(positions=x, velocities=vel, spins=spins, boundaries=bounds, normals=None, points=None,
+                       gaps=None, forces=r.reshape(-1, m) / dt if net.n_contacts else None)
     seconds = {"detect": t1 - t0, "assemble": t2 - t1, "solve": t3 - t2, "update": time.perf_counter() - t3}
     return StepResult(network=out, result=result, impulses=r.reshape(-1, m), n_candidates=int(cand.n_contacts),
                       problem=problem, seconds=seconds)

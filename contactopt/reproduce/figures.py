@@ -93,12 +93,16 @@ class Context:
 
     # --- the packings, each made once per folder -------------------------------------------------
     def biaxial(self, engine: str) -> Run:
-        every = (200, 250) if engine == "cd" else (20_000, 20_000)
-        return self.runs.get(f"biaxial_{engine}", BiaxialCompression(n=self.sizes.biaxial), engine, *every)
+        if engine == "md":
+            return self.runs.get("biaxial_md", BiaxialCompression(n=self.sizes.biaxial), "md", 20_000, 20_000)
+        return self.runs.get("biaxial_cd", BiaxialCompression(n=self.sizes.biaxial), "cd", 200, 250, **self._cd())
+
+    def _cd(self) -> dict[str, Any]:
+        return {} if self.sizes.cd_tol is None else {"cd_tol": self.sizes.cd_tol}
 
     def uniaxial(self, mu: float) -> Run:
         return self.runs.get(f"uniaxial_cd_mu{mu:g}", UniaxialCompression(n=self.sizes.uniaxial, mu=mu), "cd",
-                             200, 250)
+                             200, 250, **self._cd())
 
     def shear(self, system: str) -> Run:
         # records every 0.01 of strain: the CD step is the protocol's (contactopt.contact.engine.cd_time_step)
@@ -106,7 +110,7 @@ class Context:
         prep = proto.prepare
         dt = cd_time_step(prep.r_min + prep.r_max, prep.density, SHEAR_SYSTEMS[system])
         proto = replace(proto, record_every=max(1, int(round(0.01 / (proto.strain_rate * dt)))))
-        return self.runs.get(f"shear_cd_{system}", proto, "cd", 200, 250)
+        return self.runs.get(f"shear_cd_{system}", proto, "cd", 200, 250, **self._cd())
 
     def simple_shear(self) -> Run:
         return self.runs.get("simple_shear_md", SimpleShear(n=self.sizes.simple_shear, periods=self.sizes.periods),
@@ -364,7 +368,8 @@ def fig8(ctx: Context) -> Section:
     mean_n = float(np.mean(selections["min_norm (unique)"].r[:, 0]))
     width = (fb.hi[pick] - fb.lo[pick]) / mean_n
     finite = np.isfinite(width)
-    sec.rows.append(Row("force range over the admissible set (hi - lo) / <N>, mean over sampled contacts",
+    sec.rows.append(Row("force range over the admissible set (hi - lo) / <N> (min_norm's <N>), mean over "
+                        "sampled contacts",
                         "Fig. 8 lattice", float(np.mean(width[finite])) if finite.any() else math.nan,
                         float(np.std(width[finite])) if finite.any() else math.nan, n=int(finite.sum()),
                         note=f"{pick.size} particle contacts drawn with seed {ctx.runs.seed}, "

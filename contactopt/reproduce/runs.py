@@ -56,6 +56,9 @@ class Sizes:
         Lees--Edwards periods of the Fig. 9 shear (one recorded network each).
     bounds_sample : int
         Contacts of the Fig. 8 lattice whose force bounds are computed (2 LPs each).
+    cd_tol : float or None
+        Tolerance of every contact-dynamics step (Siconos error); None: the engine's default
+        (:data:`contactopt.md.state.CD_TOL`).
     """
 
     biaxial: int
@@ -65,16 +68,19 @@ class Sizes:
     simple_shear: int
     periods: int
     bounds_sample: int
+    cd_tol: float | None = None
 
 
 SIZES: dict[str, Sizes] = {
-    "small": Sizes(biaxial=500, uniaxial=250, shear=300, lattice=(60, 40), simple_shear=400, periods=4,
-                   bounds_sample=100),
+    "small": Sizes(biaxial=500, uniaxial=200, shear=300, lattice=(60, 40), simple_shear=400, periods=4,
+                   bounds_sample=100, cd_tol=1e-4),
     "paper": Sizes(biaxial=4000, uniaxial=4000, shear=3000, lattice=(150, 100), simple_shear=1000, periods=8,
-                   bounds_sample=300),
+                   bounds_sample=100),
 }
-"""``small``: every figure in minutes on 2 cores (``reproduce all --size small`` in at most 15 min);
-``paper``: the paper's sizes (hours, by contact dynamics; resumable)."""
+"""``small``: every figure in minutes on 2 cores (``reproduce all --size small`` in at most 15 min), its
+contact-dynamics steps solved to 1e-4 (the tolerance of LMGC90's runs; docs/contact.md measured the
+paper's protocol at 1e-4 against 1e-6: a third more steps, a fifth of the sweeps, and a static packing);
+``paper``: the paper's sizes at the engine's default tolerance (hours by contact dynamics; resumable)."""
 
 
 class Interrupted(Exception):
@@ -141,9 +147,11 @@ class Runs:
         if key in self._done:
             return self._done[key]
         run = self._read(key) if self.resume else None
-        if run is not None and run.info.get("parameters") != _jsonable(asdict(protocol)):
+        if run is not None and (run.info.get("parameters"), run.info.get("options")) != (
+                _jsonable(asdict(protocol)), _jsonable(options)):
             raise OptionError(f"resume: the finished run {key} in {self.out} was made with other parameters "
-                              f"({run.info.get('parameters')}); use another --out, or rerun without --resume")
+                              f"({run.info.get('parameters')}, {run.info.get('options')}); use another --out, or "
+                              "rerun without --resume")
         if run is None:
             run = self._make(key, protocol, engine, checkpoint_every, progress_every, **options)
         self._done[key] = run
@@ -181,7 +189,7 @@ class Runs:
         info = {"key": key, "protocol": name, "engine": engine, "status": res.status, "steps": int(res.state.step),
                 "seconds": seconds, "resumed": resume, "n_particles": res.network.n_particles,
                 "n_contacts": res.network.n_contacts, "check": res.check.describe(), "warnings": res.warnings,
-                "parameters": _jsonable(asdict(protocol))}
+                "parameters": _jsonable(asdict(protocol)), "options": _jsonable(options)}
         if res.status == "max_steps":
             self.log(f"{key}: the step cap was reached before the stopping rule held: {res.check.describe()}")
         write_npz(res.network, net_path)
