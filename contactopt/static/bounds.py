@@ -50,7 +50,10 @@ the maximisation is unbounded, ``hi = inf``, listed in
 :attr:`BoundsReport.unbounded` -- a result, not a failure. When no static
 solution exists the bounds are undefined: ``lo = hi = nan``, the report's
 status is infeasible, and a :class:`RuntimeWarning` says so (use
-:func:`contactopt.solve_static` for the mechanism).
+:func:`contactopt.solve_static` for the mechanism). The backend's infeasible
+verdict counts only with a certificate that
+:func:`contactopt.static.certify.find_mechanism` verifies; without one the
+status is inaccurate.
 
 Verification
 ------------
@@ -102,6 +105,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import OptionError
 from ..network import ContactNetwork
 from ..structure import _quiet_fd
+from .certify import find_mechanism
 from .cones import is_polyhedral, linear_rows
 from .problem import StaticProblem, static_problem
 from .result import Status
@@ -624,14 +628,19 @@ def force_bounds(
     try:
         kind, x, _ = run(np.zeros(0, dtype=np.int64), 0.0)
         if kind in ("infeasible", "failed"):
-            message = ("no static solution exists for these loads, so the force bounds are undefined; "
-                       "solve_static(network) returns the mechanism" if kind == "infeasible"
-                       else f"the feasibility solve failed ({kind}); bounds not computed")
+            if kind == "infeasible" and find_mechanism(problem)[0] is not None:
+                status, message = Status.INFEASIBLE, ("no static solution exists for these loads, so the force "
+                                                      "bounds are undefined; solve_static(network) returns the "
+                                                      "mechanism")
+            elif kind == "infeasible":  # the backend's verdict, unproved (module docstring)
+                status, message = Status.INACCURATE, (f"the {method} feasibility solve said infeasible but no "
+                                                      "certificate verifies; bounds not computed")
+            else:
+                status, message = Status.NUMERICAL_ERROR, f"the feasibility solve failed ({kind}); bounds not computed"
             warnings.warn(f"force_bounds: {message}", RuntimeWarning, stacklevel=2)
             failed.extend(int(a) for a in sel)
             lo_status[sel] = hi_status[sel] = "failed"
-            return ForceBounds(lo, hi, report(Status.INFEASIBLE if kind == "infeasible" else Status.NUMERICAL_ERROR,
-                                              message))
+            return ForceBounds(lo, hi, report(status, message))
         # zero lower bounds in groups: min sum_{a in S} r_a,n; every contact at zero in the optimum has lo = 0
         while True:
             rest = sel[~seen_zero[sel]]

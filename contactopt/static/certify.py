@@ -4,13 +4,58 @@ No static solution exists when the NNLS optimum ``min 1/2 ||H r + F||^2, r in
 K`` is positive. Its residual ``v = H r* + F`` then satisfies (optimality)
 ``H^T v in K*`` and ``r* . H^T v = 0``, hence ``F . v = ||v||^2 > 0``: a
 virtual velocity compatible with the contacts along which the loads do
-positive work. :func:`check_certificate` verifies those two conditions for any
-candidate ``v`` from the problem alone; :func:`find_mechanism` takes the
-residual of a best-effort solution; if it does not verify, for polyhedral cones
-(frictionless, 2D friction) it solves the exact Farkas LP with HiGHS, and
-otherwise the NNLS with Clarabel, whose dual ray (then residual) is the
-candidate. For 3D cones a weakly infeasible problem may have no certificate:
-the solve is then reported as inaccurate, not infeasible.
+positive work. :func:`check_certificate` verifies a candidate ``v`` from the
+problem alone; :func:`find_mechanism` takes the residual of a best-effort
+solution; if it does not verify, for polyhedral cones (frictionless, 2D
+friction) it solves the exact Farkas LP with HiGHS, and otherwise the NNLS
+with Clarabel, whose dual ray (then residual) is the candidate. For 3D cones a
+weakly infeasible problem may have no certificate: the solve is then reported
+as inaccurate, not infeasible.
+
+Criterion
+---------
+A computed ``v`` is never exactly in the dual cone, and a small violation is
+enough to make a feasible problem look infeasible. Let ``u_a`` be contact
+``a``'s part of ``u = H^T v`` and ``delta_a >= 0`` its dual-cone violation
+(:meth:`StaticProblem.dual_cone_violation`: ``max(0, -u_n)`` frictionless,
+``max(0, mu ||u_t|| - u_n)`` Coulomb). For every ``r_a`` in ``K_a``,
+``r_a . u_a >= r_n u_n - mu r_n ||u_t|| >= -r_{a,n} delta_a``, so any static
+solution (``r in K``, ``H r + F = 0``) obeys
+
+.. math::  F \\cdot v = -r \\cdot H^T v \\le \\sum_a r_{a,n} \\delta_a
+           \\le \\max_a r_{a,n} \\sum_a \\delta_a .
+
+A ``v`` with positive work is therefore only a proof that every static
+solution needs a normal force of at least ``F.v / sum_a delta_a`` (its
+reach). A solver's near-certificate of a feasible problem reaches about the
+forces of that problem's solutions: on ``library.fig8_network(nx=80, ny=56)``
+(feasible; HiGHS residual 3.4e-13) the residual of OSQP's NNLS has ``F.v =
+1.6e-11`` and a relative violation of 1.4e-7, below ``CERT_TOL``, but
+``sum_a delta_a = 2.5e-11``: a reach of 0.64 ``f_ref``, while HiGHS's
+solution has forces up to 8.8 and the total load is ``L = sum_k |F_k| = 80``.
+:func:`check_certificate` accepts ``v`` only when
+
+.. math::  F \\cdot v > \\rho \\, L \\sum_a \\delta_a ,
+           \\qquad L = \\sum_k |F_k| , \\quad \\rho = 10^3 \\ (\\mathrm{FORCE\\_REACH}),
+
+in the scaled units of :class:`StaticProblem` (forces in ``f_ref``, rotation
+rows divided by the radius), besides ``F.v > 1e-10 ||F|| ||v||`` (above
+round-off) and ``max_a delta_a <= CERT_TOL max |u|``. An accepted ``v``
+proves that every static solution would need a normal force above ``rho``
+times the total load (a disk wedged in a V needs ``1 / (2 sin theta)`` times
+its weight: a half-angle below 5e-4 rad); an exact certificate (``delta =
+0``) proves infeasibility outright. The margin ``F.v / (L sum_a delta_a)``
+does not depend on ``f_ref`` nor on the length of ``v``. Measured on the
+infeasible cases of the test suite (library, :mod:`contactopt.testing.cases`,
+random gravity packings, backbone and DEM samples), the smallest margin
+of an accepted candidate per method: 1.2e5 transfer (its stalled residuals),
+4.2e5 transfer_accel, 1.1e6 clarabel, 1.6e7 osqp, 8.5e10 cvxpy, 7e13 highs
+(the LP certificate; exact on every frictionless DEM sample). Rejected:
+0.008 for the fig8 near-certificate and below 0.2 for the relaxed
+Farkas LP (violation 1e-8 per contact) of small feasible networks
+(tests/test_static_certificates.py). A candidate that fails falls back as
+above; a problem with neither a solution nor a verified certificate is
+``inaccurate``, never ``infeasible``.
 """
 
 from __future__ import annotations
@@ -22,18 +67,45 @@ from numpy.typing import NDArray
 from .problem import StaticProblem
 from .result import Mechanism
 
-__all__ = ["check_certificate", "find_mechanism", "lp_certificate", "CERT_TOL"]
+__all__ = ["check_certificate", "find_mechanism", "lp_certificate", "CERT_TOL", "FORCE_REACH"]
 
 CERT_TOL = 1e-6
 """Largest relative dual-cone violation accepted for a certificate."""
 
+FORCE_REACH = 1e3
+"""Least normal force, in units of the total load, that a certificate must rule
+out: ``F.v > FORCE_REACH * sum|F| * sum_a delta_a`` (module docstring)."""
 
-def check_certificate(problem: StaticProblem, v: NDArray[np.float64], tol: float = CERT_TOL) -> Mechanism | None:
-    """The :class:`Mechanism` for scaled residual ``v`` if it proves infeasibility.
 
-    Conditions: ``F . v > 0`` by more than round-off, and every contact's
-    dual-cone violation of ``u = H^T v`` at most ``tol * max |u|`` (with
-    ``max |u| = 0`` allowed: a pure load imbalance on a free DOF).
+def check_certificate(
+    problem: StaticProblem, v: NDArray[np.float64], tol: float = CERT_TOL, reach: float = FORCE_REACH
+) -> Mechanism | None:
+    """The :class:`Mechanism` for scaled virtual velocity ``v`` if it proves infeasibility.
+
+    Conditions (module docstring, "Criterion"), with ``u = H^T v`` and
+    ``delta_a`` contact ``a``'s dual-cone violation of ``u``:
+
+    * ``F . v > 0`` by more than round-off (``> 1e-10 ||F|| ||v||``);
+    * ``max_a delta_a <= tol * max |u|`` (``max |u| = 0`` allowed: a pure
+      load imbalance on a free DOF);
+    * ``F . v > reach * sum_k |F_k| * sum_a delta_a``: any static solution
+      would need a normal force above ``reach`` times the total load.
+
+    Parameters
+    ----------
+    problem : StaticProblem
+    v : (n_dof,) ndarray
+        Candidate, in the problem's scaled units.
+    tol : float
+        Largest relative dual-cone violation.
+    reach : float
+        :data:`FORCE_REACH`: the force, in units of the total load, below which
+        the candidate must exclude every static solution.
+
+    Returns
+    -------
+    Mechanism or None
+        The mechanism (physical units) when ``v`` verifies, else None.
     """
     v = np.asarray(v, dtype=float)
     work = float(problem.F @ v)
@@ -42,10 +114,13 @@ def check_certificate(problem: StaticProblem, v: NDArray[np.float64], tol: float
         return None
     u = problem.H.T @ v
     umax = float(np.abs(u).max(initial=0.0))
-    viol = float(problem.dual_cone_violation(u).max(initial=0.0))
+    delta = problem.dual_cone_violation(u)
+    viol = float(delta.max(initial=0.0))
     rel = max(0.0, viol / umax) if umax > 0 else 0.0
     if rel > tol:
         return None
+    if not work > reach * float(np.abs(problem.F).sum()) * float(delta.sum()):
+        return None  # a near-certificate: a feasible problem's solution could do this work (module docstring)
     # physical virtual velocity: Ht^T v = H^T (D v), so v_phys = D v
     vphys = v / problem.dofs.scale
     speed = np.abs(v)  # translation entries are velocities; rotation rows are |w| R
