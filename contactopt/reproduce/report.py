@@ -165,12 +165,14 @@ def markdown(report: Report) -> str:
             lines += ["", "Figures: " + ", ".join(f"`{Path(f).name}`" for f in s.figures) + "."]
         lines += ["", f"Time {s.seconds:.1f} s.", ""]
     if report.runs:
-        lines += ["## Runs", "", "| run | engine | protocol | particles | contacts | status | steps | seconds |",
-                  "|---|---|---|---|---|---|---|---|"]
+        lines += ["## Runs", "",
+                  "| run | engine | protocol | options | particles | contacts | status | steps | seconds |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for name, info in report.runs.items():
-            lines.append(f"| {name} | {info.get('engine')} | {info.get('protocol')} | {info.get('n_particles')} | "
-                         f"{info.get('n_contacts')} | {info.get('status')} | {info.get('steps')} | "
-                         f"{_num(info.get('seconds'), '.1f')} |")
+            opts = ", ".join(f"{k} = {v}" for k, v in (info.get("options") or {}).items()) or "defaults"
+            lines.append(f"| {name} | {info.get('engine')} | {info.get('protocol')} | {opts} | "
+                         f"{info.get('n_particles')} | {info.get('n_contacts')} | {info.get('status')} | "
+                         f"{info.get('steps')} | {_num(info.get('seconds'), '.1f')} |")
         lines.append("")
     lines += [f"Total time {report.seconds:.1f} s.", ""]
     return "\n".join(lines)
