@@ -42,7 +42,7 @@ def test_row_verdicts_and_report_files(tmp_path: Path) -> None:
 
 
 def test_fig8_report_is_computed_from_the_network_it_writes(tmp_path: Path) -> None:
-    rep = reproduce("fig8", size=TINY, out=tmp_path, log=quiet)
+    rep = reproduce("fig8", size=TINY, out=tmp_path, log=quiet, workers=1)
     sec = rep.sections[0]
     net = read_npz(tmp_path / "networks" / "fig8_transfer.npz")
     assert net.n_particles == 80
@@ -71,7 +71,8 @@ def _interrupt_at(step: int):  # type: ignore[no-untyped-def]
 
 
 def test_fig1_fig2_and_an_interrupted_cd_run_resumed_to_the_same_network(tmp_path: Path) -> None:
-    whole = reproduce(["fig1", "fig2"], size=TINY, out=tmp_path / "a", log=quiet)
+    # fig1 and fig2 need two runs (CD and MD): made by two worker processes here, in this process below
+    whole = reproduce(["fig1", "fig2"], size=TINY, out=tmp_path / "a", log=quiet, workers=2)
     # fig2: CD and MD forces of the same protocol, each row computed from the network written
     fig2 = whole.sections[1]
     assert {r.system for r in fig2.rows} == {"CD biaxial", "MD biaxial"}
@@ -83,7 +84,7 @@ def test_fig1_fig2_and_an_interrupted_cd_run_resumed_to_the_same_network(tmp_pat
     assert (tmp_path / "a" / "fig2_distribution_linlog.png").stat().st_size > 0
     # Ctrl-C in the CD run leaves a checkpoint; --resume finishes it bit for bit as the uninterrupted run
     with pytest.raises(Interrupted, match="--resume"):
-        reproduce("fig1", size=TINY, out=tmp_path / "b", log=_interrupt_at(250))
+        reproduce("fig1", size=TINY, out=tmp_path / "b", log=_interrupt_at(250), workers=1)
     assert (tmp_path / "b" / "checkpoints" / "biaxial_cd.npz").is_file()
     assert not (tmp_path / "b" / "networks" / "biaxial_cd.json").exists()
     again = reproduce("fig1", size=TINY, out=tmp_path / "b", resume=True, log=quiet)

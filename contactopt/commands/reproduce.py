@@ -6,7 +6,8 @@ or ``all``. Writes into ``--out`` (default ``reproduce_output``) the figures
 ``checkpoints/``, ``report.md`` and ``report.json``; prints the report's rows.
 ``--size small`` (default) runs in minutes, ``--size paper`` at the paper's
 sizes (hours by contact dynamics); ``--resume`` reads back the finished runs of
-``--out`` and continues an interrupted one from its checkpoint. Ctrl-C stops
+``--out`` and continues an interrupted one from its checkpoint; ``--workers N``
+makes N runs at a time, one process each (default: the machine's cores). Ctrl-C stops
 cleanly (exit status 130) with the checkpoint written.
 
 JSON keys of ``report.json``: ``paper``, ``size``, ``sizes`` (:class:`contactopt.reproduce.Sizes`), ``seed``, ``seconds``,
@@ -37,6 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of every protocol (default 0)")
     p.add_argument("--resume", action="store_true",
                    help="read back finished runs in --out and continue interrupted ones")
+    p.add_argument("--workers", type=int, default=None,
+                   help="runs made at the same time, one process each (default: the machine's cores)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -47,7 +50,8 @@ def run(args: argparse.Namespace) -> int:
         print(line, file=sys.stderr, flush=True)
 
     try:
-        rep = reproduce(args.figure, size=args.size, out=args.out, seed=args.seed, resume=args.resume, log=log)
+        rep = reproduce(args.figure, size=args.size, out=args.out, seed=args.seed, resume=args.resume, log=log,
+                        workers=args.workers)
     except Interrupted as exc:
         print(f"contactopt reproduce: {exc}", file=sys.stderr)
         return 130

@@ -16,6 +16,7 @@ Long runs print progress lines, write checkpoints, and stop cleanly on Ctrl-C;
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -23,7 +24,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from ..errors import OptionError
-from .figures import ACCEPT, FIGURES, Context
+from .figures import ACCEPT, FIGURE_RUNS, FIGURES, Context
 from .report import Report, Row, Section, write_report
 from .runs import SIZES, Interrupted, Runs, Sizes, check_size
 
@@ -37,6 +38,7 @@ def reproduce(
     seed: int = 0,
     resume: bool = False,
     log: Callable[[str], None] = print,
+    workers: int | None = None,
 ) -> Report:
     """Run the experiments of some figures of the paper and write their report.
 
@@ -54,7 +56,11 @@ def reproduce(
     resume : bool
         Read back the finished runs in ``out`` and continue the interrupted ones from their checkpoints.
     log : callable
-        Receives the progress lines.
+        Receives the progress lines (those of runs made in worker processes go to stderr).
+    workers : int, optional
+        Runs made at the same time, each in its own process, before the figures are measured
+        (default: the machine's cores; 1 makes them in turn in this process). Every run is seeded
+        and made the same way in either case.
 
     Returns
     -------
@@ -81,6 +87,10 @@ def reproduce(
     ctx = Context(runs, sizes, out, log)
     report = Report(size=size if isinstance(size, str) else "custom", seed=int(seed), sizes=asdict(sizes))
     t_all = time.perf_counter()
+    keys = list(dict.fromkeys(k for name in names for k in FIGURE_RUNS[name]))
+    n_workers = len(os.sched_getaffinity(0)) if workers is None and hasattr(os, "sched_getaffinity") else (
+        workers or os.cpu_count() or 1)
+    runs.prefetch([ctx.spec(k) for k in keys], min(n_workers, len(keys)))
     for name in names:
         log(f"{name}: start")
         t0 = time.perf_counter()

@@ -48,6 +48,7 @@ from ..distribution import (
     two_branch_weak_moment,
     weak_strong,
 )
+from ..errors import OptionError
 from ..io.native import write_npz
 from ..library import fig8_network
 from ..md.protocols import SHEAR_SYSTEMS, BiaxialCompression, BiaxialShear, SimpleShear, UniaxialCompression
@@ -57,9 +58,9 @@ from ..static.bounds import force_bounds
 from ..stress import ShearCurve, pressure_from_mean_force, shear_contribution
 from ..structure import coordination, force_carrying
 from .report import Row, Section
-from .runs import Run, Runs, Sizes
+from .runs import Run, Runs, RunSpec, Sizes
 
-__all__ = ["FIGURES", "ACCEPT", "Context"]
+__all__ = ["FIGURES", "FIGURE_RUNS", "ACCEPT", "Context"]
 
 ACCEPT: dict[str, tuple[float, float]] = {
     "beta": (1.1, 1.7),
@@ -92,29 +93,39 @@ class Context:
         self.runs, self.sizes, self.out, self.log = runs, sizes, out, log
 
     # --- the packings, each made once per folder -------------------------------------------------
-    def biaxial(self, engine: str) -> Run:
-        if engine == "md":
-            return self.runs.get("biaxial_md", BiaxialCompression(n=self.sizes.biaxial), "md", 20_000, 20_000)
-        return self.runs.get("biaxial_cd", BiaxialCompression(n=self.sizes.biaxial), "cd", 200, 250, **self._cd())
+    def spec(self, key: str) -> RunSpec:
+        """The run ``key`` of :data:`FIGURE_RUNS` at this context's sizes."""
+        n, cd = self.sizes, ({} if self.sizes.cd_tol is None else {"cd_tol": self.sizes.cd_tol})
+        if key == "biaxial_md":
+            return RunSpec(key, BiaxialCompression(n=n.biaxial), "md", 20_000, 20_000)
+        if key == "biaxial_cd":
+            return RunSpec(key, BiaxialCompression(n=n.biaxial), "cd", 200, 250, cd)
+        if key.startswith("uniaxial_cd_mu"):
+            mu = float(key.removeprefix("uniaxial_cd_mu"))
+            return RunSpec(key, UniaxialCompression(n=n.uniaxial, mu=mu), "cd", 200, 250, cd)
+        if key.startswith("shear_cd_"):
+            system = key.removeprefix("shear_cd_")
+            # records every 0.01 of strain: the CD step is the protocol's (contactopt.contact.engine.cd_time_step)
+            proto = BiaxialShear(system=system, n=n.shear)
+            prep = proto.prepare
+            dt = cd_time_step(prep.r_min + prep.r_max, prep.density, SHEAR_SYSTEMS[system])
+            proto = replace(proto, record_every=max(1, int(round(0.01 / (proto.strain_rate * dt)))))
+            return RunSpec(key, proto, "cd", 200, 250, cd)
+        if key == "simple_shear_md":
+            return RunSpec(key, SimpleShear(n=n.simple_shear, periods=n.periods), "md", 50_000, 50_000)
+        raise OptionError(f"reproduce: unknown run {key!r}")
 
-    def _cd(self) -> dict[str, Any]:
-        return {} if self.sizes.cd_tol is None else {"cd_tol": self.sizes.cd_tol}
+    def biaxial(self, engine: str) -> Run:
+        return self.runs.get(self.spec(f"biaxial_{engine}"))
 
     def uniaxial(self, mu: float) -> Run:
-        return self.runs.get(f"uniaxial_cd_mu{mu:g}", UniaxialCompression(n=self.sizes.uniaxial, mu=mu), "cd",
-                             200, 250, **self._cd())
+        return self.runs.get(self.spec(f"uniaxial_cd_mu{mu:g}"))
 
     def shear(self, system: str) -> Run:
-        # records every 0.01 of strain: the CD step is the protocol's (contactopt.contact.engine.cd_time_step)
-        proto = BiaxialShear(system=system, n=self.sizes.shear)
-        prep = proto.prepare
-        dt = cd_time_step(prep.r_min + prep.r_max, prep.density, SHEAR_SYSTEMS[system])
-        proto = replace(proto, record_every=max(1, int(round(0.01 / (proto.strain_rate * dt)))))
-        return self.runs.get(f"shear_cd_{system}", proto, "cd", 200, 250, **self._cd())
+        return self.runs.get(self.spec(f"shear_cd_{system}"))
 
     def simple_shear(self) -> Run:
-        return self.runs.get("simple_shear_md", SimpleShear(n=self.sizes.simple_shear, periods=self.sizes.periods),
-                             "md", 50_000, 50_000)
+        return self.runs.get(self.spec("simple_shear_md"))
 
     def figure(self, name: str) -> Path:
         return self.out / f"{name}.png"
@@ -364,7 +375,15 @@ def fig8(ctx: Context) -> Section:
     pp = np.flatnonzero(net.pairs[:, 1] < net.n_particles)
     pick = np.sort(rng.choice(pp, size=min(ctx.sizes.bounds_sample, pp.size), replace=False))
     t0 = time.perf_counter()
-    fb = force_bounds(net, contacts=pick)
+    last = [t0]
+
+    def show(p: dict[str, Any]) -> None:  # a line every 30 s: 2 LPs per contact take minutes at the paper's size
+        if time.perf_counter() - last[0] >= 30.0:
+            last[0] = time.perf_counter()
+            left = "?" if p["remaining"] is None else f"{p['remaining']:.0f} s"
+            ctx.log(f"fig8: force bounds {p['done']}/{p['total']} contacts, {p['elapsed']:.0f} s, ~{left} left")
+
+    fb = force_bounds(net, contacts=pick, progress=show)
     mean_n = float(np.mean(selections["min_norm (unique)"].r[:, 0]))
     width = (fb.hi[pick] - fb.lo[pick]) / mean_n
     finite = np.isfinite(width)
@@ -444,3 +463,11 @@ FIGURES: dict[str, Callable[[Context], Section]] = {
     "fig8": fig8, "fig9": fig9, "eq89": eq89,
 }
 """The figures ``contactopt reproduce`` knows, in the paper's order."""
+
+_STATIC = ["biaxial_cd", "biaxial_md", "uniaxial_cd_mu0.1", "uniaxial_cd_mu0.4"]
+FIGURE_RUNS: dict[str, list[str]] = {
+    "fig1": ["biaxial_cd"], "fig2": ["biaxial_cd", "biaxial_md"], "fig3": _STATIC[2:], "fig4": _STATIC[3:],
+    "fig5": _STATIC[3:], "fig6": ["shear_cd_A"], "fig7": ["shear_cd_A", "shear_cd_B", "shear_cd_C"], "fig8": [],
+    "fig9": ["simple_shear_md"], "eq89": _STATIC,
+}
+"""The runs (:meth:`Context.spec` keys) each figure reads, so that they can be made first, in parallel."""

@@ -20,9 +20,12 @@ without it every run starts anew. Progress lines go to ``log``.
 from __future__ import annotations
 
 import json
+import multiprocessing
 import shutil
+import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,7 +36,7 @@ from ..io.native import read_npz, write_npz
 from ..md.protocols import Protocol, generate
 from ..network import ContactNetwork
 
-__all__ = ["Sizes", "SIZES", "Run", "Runs", "Interrupted"]
+__all__ = ["Sizes", "SIZES", "Run", "RunSpec", "Runs", "Interrupted"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,21 @@ SIZES: dict[str, Sizes] = {
 contact-dynamics steps solved to 1e-4 (the tolerance of LMGC90's runs; docs/contact.md measured the
 paper's protocol at 1e-4 against 1e-6: a third more steps, a fifth of the sweeps, and a static packing);
 ``paper``: the paper's sizes at the engine's default tolerance (hours by contact dynamics; resumable)."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run: its key, the protocol, the engine, checkpoint and progress intervals (steps), options.
+
+    ``options`` go to :func:`contactopt.md.protocols.generate` (e.g. ``cd_tol``).
+    """
+
+    key: str
+    protocol: Protocol
+    engine: str
+    checkpoint_every: int
+    progress_every: int
+    options: dict[str, Any] = field(default_factory=dict)
 
 
 class Interrupted(Exception):
@@ -133,32 +151,67 @@ class Runs:
         self.log(f"{key}: read back from {net_path} ({info.get('status')}, {info.get('steps')} steps)")
         return Run(key, read_npz(net_path), records, info)
 
-    def get(self, key: str, protocol: Protocol, engine: str, checkpoint_every: int, progress_every: int,
-            **options: Any) -> Run:
-        """The run ``key`` of ``protocol`` by ``engine`` (made, read back, or resumed).
-
-        ``options`` go to :func:`contactopt.md.protocols.generate` (e.g. ``cd_tol``).
+    def get(self, spec: RunSpec) -> Run:
+        """The run of ``spec`` (made, read back, or resumed).
 
         Raises
         ------
         Interrupted
             On Ctrl-C (the checkpoint is written).
+        OptionError
+            ``resume`` finds a finished run of the key made with other parameters.
         """
-        if key in self._done:
-            return self._done[key]
-        run = self._read(key) if self.resume else None
-        if run is not None and (run.info.get("parameters"), run.info.get("options")) != (
-                _jsonable(asdict(protocol)), _jsonable(options)):
-            raise OptionError(f"resume: the finished run {key} in {self.out} was made with other parameters "
-                              f"({run.info.get('parameters')}, {run.info.get('options')}); use another --out, or "
-                              "rerun without --resume")
+        if spec.key in self._done:
+            return self._done[spec.key]
+        run = self._finished(spec) if self.resume else None
         if run is None:
-            run = self._make(key, protocol, engine, checkpoint_every, progress_every, **options)
-        self._done[key] = run
+            run = self._make(spec)
+        self._done[spec.key] = run
         return run
 
-    def _make(self, key: str, protocol: Protocol, engine: str, checkpoint_every: int, progress_every: int,
-              **options: Any) -> Run:
+    def _finished(self, spec: RunSpec) -> Run | None:
+        run = self._read(spec.key)
+        if run is not None and (run.info.get("parameters"), run.info.get("options")) != (
+                _jsonable(asdict(spec.protocol)), _jsonable(spec.options)):
+            raise OptionError(f"resume: the finished run {spec.key} in {self.out} was made with other parameters "
+                              f"({run.info.get('parameters')}, {run.info.get('options')}); use another --out, or "
+                              "rerun without --resume")
+        return run
+
+    def prefetch(self, specs: list[RunSpec], workers: int) -> None:
+        """Make the runs of ``specs`` not yet made, ``workers`` at a time in separate processes.
+
+        Each worker writes its run's files (module docstring); they are then read back. With
+        ``workers <= 1`` or a single run to make, nothing is done here (:meth:`get` makes them in turn).
+        Longest first: contact-dynamics runs before MD ones.
+
+        Raises
+        ------
+        Interrupted
+            On Ctrl-C: every worker writes its checkpoint first.
+        """
+        todo = [s for s in specs if s.key not in self._done and not (self.resume and self._finished(s))]
+        if workers <= 1 or len(todo) <= 1:
+            return
+        todo.sort(key=lambda s: (s.engine != "cd", -getattr(s.protocol, "n", 0)))
+        self.log(f"making {len(todo)} runs on {workers} worker processes: {', '.join(s.key for s in todo)}")
+        ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else None)
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+            futures = [pool.submit(_make_in_worker, self.out, self.seed, self.resume, s) for s in todo]
+            try:
+                for f in futures:
+                    f.result()
+            except KeyboardInterrupt:  # the workers got the SIGINT too and are writing their checkpoints
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise Interrupted("interrupted; the checkpoints are written (rerun with --resume to continue)"
+                                  ) from None
+        for s in todo:
+            run = self._read(s.key)
+            if run is not None:
+                self._done[s.key] = run
+
+    def _make(self, spec: RunSpec) -> Run:
+        key, protocol, engine, options = spec.key, spec.protocol, spec.engine, spec.options
         net_path, info_path, rec_dir, ckpt = self._paths(key)
         resume = self.resume and ckpt.is_file()
         if not resume:
@@ -180,8 +233,8 @@ class Runs:
         def keep(net: ContactNetwork) -> None:
             write_npz(net, rec_dir / f"record_{int(net.meta.get('phase_step', 0)):08d}.npz")
 
-        res = generate(protocol, self.seed, engine=engine, checkpoint=ckpt, checkpoint_every=checkpoint_every,
-                       resume=resume, callback=show, progress_every=progress_every, on_record=keep, **options)
+        res = generate(protocol, self.seed, engine=engine, checkpoint=ckpt, checkpoint_every=spec.checkpoint_every,
+                       resume=resume, callback=show, progress_every=spec.progress_every, on_record=keep, **options)
         if res.status in ("interrupted", "stopped"):
             raise Interrupted(f"{key}: {res.status} at step {res.state.step}; checkpoint {ckpt} "
                               "(rerun with --resume to continue)")
@@ -203,6 +256,16 @@ class Runs:
     def summary(self) -> dict[str, dict[str, Any]]:
         """The ``info`` of every run used so far, by key."""
         return {k: r.info for k, r in self._done.items()}
+
+
+def _log_stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def _make_in_worker(out: Path, seed: int, resume: bool, spec: RunSpec) -> str:
+    """Make one run in a worker process (:meth:`Runs.prefetch`); its files are the result."""
+    Runs(out, seed=seed, resume=resume, log=_log_stderr).get(spec)
+    return spec.key
 
 
 def _jsonable(obj: Any) -> Any:
