@@ -322,6 +322,14 @@ def fig7(ctx: Context) -> Section:
         sec.figures.append(_pdf(samples, {k: v[:1] for k, v in fits.items()},
                                 ctx.figure("fig7_distribution_linlog"), "linlog",
                                 f"CD biaxial shear, {n} disks"))
+    off = [r.system[-1] for r in sec.rows if r.quantity == "force-carrying z" and r.agrees is False]
+    if off:
+        sec.notes.append(f"z of {', '.join(off)} outside the paper's: the pressures of A, B, C "
+                         f"({', '.join(f'{k} {v:g} N/m' for k, v in SHEAR_SYSTEMS.items())}, "
+                         "contactopt.md.protocols.SHEAR_SYSTEMS) were calibrated on the force-carrying z of MD "
+                         "runs of 3000 disks, where z falls later and less than in smaller systems; by contact "
+                         f"dynamics (rigid disks) at {n} disks the same pressures give the z above, and beta "
+                         "follows z (the paper's trend: beta falls as z falls)")
     a = [r.value for r in sec.rows if r.quantity.startswith("alpha")]
     if len(a) == 3:
         sec.notes.append("alpha A -> C: " + ", ".join(f"{v:.2f}" for v in a)
