@@ -32,7 +32,7 @@ from .kernels import compiled, use_numba
 from .neighbors import needs_rebuild, rebuild
 from .state import WALL_KINDS, MDState
 
-__all__ = ["step", "init_integrator", "GEAR_CORRECTOR"]
+__all__ = ["step", "advance", "init_integrator", "GEAR_CORRECTOR"]
 
 GEAR_CORRECTOR = np.array([3.0 / 20.0, 251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0])
 _DRIVEN = WALL_KINDS.index("driven")
@@ -174,6 +174,54 @@ def _gear(state: MDState) -> None:
     state.w[:] = gp[1] / dt
     state.wall_s[:] = gw[0]
     state.wall_v[:] = gw[1] / dt
+
+
+def _blocks_apply(state: MDState) -> bool:
+    """Whether :func:`advance` may run ``state`` by compiled blocks (Verlet, numba, no Lees--Edwards)."""
+    return (state.integrator == "verlet" and use_numba(state.kernel) and not state.lees_edwards
+            and state.x_ref.shape == state.x.shape and state.force.shape == state.x.shape
+            and state.torque.shape == state.w.shape and state.wall_force.shape == (state.n_walls,))
+
+
+def advance(state: MDState, n_steps: int) -> None:
+    """Advance ``state`` by ``n_steps`` steps; the same result as ``n_steps`` calls of :func:`step`.
+
+    With velocity Verlet and the compiled kernel (no Lees--Edwards), the steps
+    run in blocks inside one compiled function
+    (:func:`contactopt.md.jitted.verlet_block`), returning to Python only to
+    rebuild the Verlet list; otherwise :func:`step` is called ``n_steps`` times.
+    """
+    done = 0
+    while done < n_steps:
+        if not _blocks_apply(state):
+            step(state)
+            done += 1
+            continue
+        time = np.array([state.time])
+        k, stopped = compiled("verlet_block")(
+            n_steps - done, time, state.x, state.v, state.w, state.radius, state.mass, state.inertia, state.gravity,
+            state.pairs[:, 0], state.pairs[:, 1], state.xi, state.law_pp.params(), state.dt, state.box_lengths,
+            state.periodic, state.force, state.torque, state.fn, state.ft, state.overlap, state.x_ref, state.skin,
+            state.le_ref, state.wall_pairs[:, 0], state.wall_pairs[:, 1], state.wall_xi, state.law_pw.params(),
+            state.wall_normal, state.wall_point0, state.wall_s, state.wall_s_ref, state.wall_v, state.wall_kind,
+            state.wall_drive_v, state.wall_load, state.wall_mass, state.wall_drag, state.cyl_point, state.cyl_axis,
+            state.cyl_radius, state.wall_force, state.wall_fn, state.wall_ft, state.wall_overlap, state.wall_nrm)
+        state.time = float(time[0])
+        state.step += k
+        state.phase_step += k
+        done += k
+        if stopped:  # the drift of the next step is done and asked for a new list: finish that step here
+            rebuild(state)
+            evaluate(state)
+            dt = state.dt
+            compiled("kick")(state.v, state.w, state.force, state.torque, state.mass, state.inertia, dt)
+            if state.n_walls:
+                compiled("walls_second")(state.wall_kind, state.wall_v, state.wall_load, state.wall_force,
+                                         state.wall_drag, state.wall_mass, dt)
+            state.time += dt
+            state.step += 1
+            state.phase_step += 1
+            done += 1
 
 
 def step(state: MDState) -> None:

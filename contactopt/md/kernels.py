@@ -156,7 +156,8 @@ def _pair_forces_loop(
     overlap_out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled by numba; the tests run it compiled
     # written with scalars (2D as 3D with z = 0 and w = (0, 0, w_z)) so that
-    # everything stays in registers
+    # everything stays in registers; one division by the distance, the slip
+    # test on squared magnitudes (round-off away from the numpy path)
     d3 = x.shape[1] == 3
     hertz = params[P_NORMAL] != 0.0
     kn0 = params[P_KN]
@@ -206,9 +207,10 @@ def _pair_forces_loop(
                 ft_out[a, 2] = 0.0
                 xi[a, 2] = 0.0
             continue
-        nx = dx / dist
-        ny = dy / dist
-        nz = dz / dist
+        inv = 1.0 / dist
+        nx = dx * inv
+        ny = dy * inv
+        nz = dz * inv
         ai = ri - 0.5 * ov
         aj = -(rj - 0.5 * ov)
         lix = ai * nx
@@ -267,13 +269,13 @@ def _pair_forces_loop(
             ox = xi[a, 0]
             oy = xi[a, 1]
             oz = xi[a, 2] if d3 else 0.0
-            old_len = math.sqrt(ox * ox + oy * oy + oz * oz)
+            old2 = ox * ox + oy * oy + oz * oz
             xn = ox * nx + oy * ny + oz * nz
             xsx = ox - xn * nx
             xsy = oy - xn * ny
             xsz = oz - xn * nz
-            new_len = math.sqrt(xsx * xsx + xsy * xsy + xsz * xsz)
-            scale = old_len / new_len if new_len > 0.0 else 0.0
+            new2 = xsx * xsx + xsy * xsy + xsz * xsz
+            scale = math.sqrt(old2 / new2) if new2 > 0.0 else 0.0
             gt = gtr * c
             xsx = xsx * scale + utx * dt
             xsy = xsy * scale + uty * dt
@@ -281,15 +283,16 @@ def _pair_forces_loop(
             ftx = -kt * xsx - gt * utx
             fty = -kt * xsy - gt * uty
             ftz = -kt * xsz - gt * utz
-            mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-            if mag > cap:
-                ratio = cap / mag
+            mag2 = ftx * ftx + fty * fty + ftz * ftz
+            if mag2 > cap * cap:
+                ratio = cap / math.sqrt(mag2)
                 ftx = ftx * ratio
                 fty = fty * ratio
                 ftz = ftz * ratio
-                xsx = -(ftx + gt * utx) / kt
-                xsy = -(fty + gt * uty) / kt
-                xsz = -(ftz + gt * utz) / kt
+                ikt = 1.0 / kt
+                xsx = -(ftx + gt * utx) * ikt
+                xsy = -(fty + gt * uty) * ikt
+                xsz = -(ftz + gt * utz) * ikt
         elif tang == 2:
             gt = gtr * 2.0 * math.sqrt(me * ktan)
             utl = math.sqrt(utx * utx + uty * uty + utz * utz)
@@ -578,9 +581,6 @@ def _gravity_loop(force: NDArray[np.float64], torque: NDArray[np.float64], mass:
             torque[i, k] = 0.0
 
 
-_COMPILED: dict[str, Callable[..., Any]] = {}
-
-
 def numba_available() -> bool:
     """True if numba can be imported."""
     try:
@@ -590,24 +590,15 @@ def numba_available() -> bool:
     return True
 
 
-_LOOPS = {"pair": _pair_forces_loop, "wall": _wall_forces_loop, "drift": _drift_loop, "kick": _kick_loop,
-          "gravity": _gravity_loop, "walls_first": _walls_first_loop, "walls_second": _walls_second_loop}
-
-
 def compiled(name: str) -> Callable[..., Any]:
-    """The numba-compiled loop ``name`` (``"pair"``, ``"wall"``, ``"drift"``, ``"kick"``, ``"gravity"``).
+    """The numba-compiled loop ``name`` (a key of :data:`contactopt.md.jitted.LOOPS`).
 
-    Compiled on first use with ``numba.njit(cache=True)`` and no fastmath, so
-    the arithmetic is that of the numpy path up to summation order.
+    The loops are compiled on first use (:mod:`contactopt.md.jitted`, no fastmath),
+    so the arithmetic is that of the numpy path up to summation order.
     """
-    fn = _COMPILED.get(name)
-    if fn is None:
-        import numba
+    from .jitted import LOOPS
 
-        loop: Any = _LOOPS[name]
-        fn = numba.njit(cache=True, nogil=True)(loop)
-        _COMPILED[name] = fn
-    return fn
+    return LOOPS[name]
 
 
 def pair_forces_numba(*args: Any) -> None:

@@ -37,7 +37,7 @@ from ..errors import NetworkError, OptionError
 from .boundaries import CylinderWall, PlaneWall, install_walls
 from .contact_law import ContactLaw, contact_time
 from .forces import elastic_energy
-from .integrators import init_integrator, step
+from .integrators import advance, init_integrator
 from .kernels import KERNELS
 from .state import MDState, save_checkpoint
 
@@ -62,6 +62,8 @@ HERTZ_REF_SPEED = 1.0
 """Default impact speed [m/s] at which the Hertz contact time is evaluated."""
 DEFAULT_SKIN = 0.2
 """Default Verlet skin, as a fraction of the mean radius."""
+BLOCK_STEPS = 100
+""":func:`run` advances by at most this many steps between two looks at interrupts and reports."""
 
 
 def _min_contact_time(state: MDState, v_ref: float) -> float:
@@ -299,11 +301,16 @@ def run(
         raise OptionError(f"n_steps: must be >= 0, got {n_steps}")
     done = 0
     status = "done"
+    periods = [p for p, on in ((progress_every, True), (snapshot_every, on_snapshot is not None),
+                               (checkpoint_every, checkpoint is not None), (check_every, until is not None))
+               if on and p > 0]
     with _InterruptFlag() as flag:
         try:
             while done < n_steps:
-                step(state)
-                done += 1
+                # up to the next step at which something is reported, saved or tested
+                k = min([n_steps - done, BLOCK_STEPS] + [p - state.step % p for p in periods])
+                advance(state, k)
+                done += k
                 s = state.step
                 if progress_every and s % progress_every == 0:
                     info = progress_of(state)
