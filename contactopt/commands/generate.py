@@ -3,7 +3,8 @@
 Protocols (:mod:`contactopt.md.protocols`, defaults pinned there):
 ``biaxial`` (2D biaxial compression, Figs. 1-2), ``uniaxial`` (3D cylinder
 with a loaded lid, Figs. 3-5), ``shear`` (2D biaxial shear, systems A/B/C,
-Figs. 6-7) and ``simple_shear`` (Lees--Edwards, Fig. 9). Progress (steps,
+Figs. 6-7), ``simple_shear`` (Lees--Edwards, Fig. 9) and ``isotropic`` (a periodic
+cell compressed to a target pressure, 3D). Progress (steps,
 kinetic and elastic energy, wall positions, contacts) goes to stderr every
 ``--progress`` steps; the final network, with its MD forces and boundary
 kinds and loads, is written by :func:`contactopt.io.write` to ``--out``
@@ -41,10 +42,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-HELP = "generate a packing by MD or contact dynamics (biaxial, uniaxial, shear, simple_shear)"
+HELP = "generate a packing by MD or contact dynamics (biaxial, uniaxial, shear, simple_shear, isotropic)"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("protocol", choices=["biaxial", "uniaxial", "shear", "simple_shear"])
+    p.add_argument("protocol", choices=["biaxial", "uniaxial", "shear", "simple_shear", "isotropic"])
     p.add_argument("--engine", choices=["md", "cd"], default="md",
                    help="md: soft particles (springs); cd: rigid particles by contact dynamics (default md)")
     p.add_argument("--n", type=int, default=None, help="number of particles (default: the protocol's)")
@@ -77,7 +78,7 @@ def _protocol(args: argparse.Namespace) -> Any:
     if args.n is not None:
         changes["n"] = args.n
     if args.mu is not None:
-        key = {"biaxial": "mu_pp", "uniaxial": "mu", "simple_shear": "mu"}.get(args.protocol)
+        key = {"biaxial": "mu_pp", "uniaxial": "mu", "simple_shear": "mu", "isotropic": "mu"}.get(args.protocol)
         if key is None:
             proto = replace(proto, prepare=replace(proto.prepare, mu_pp=args.mu))
         else:

@@ -52,6 +52,8 @@ __all__ = [
     "UniaxialCompression",
     "BiaxialShear",
     "SimpleShear",
+    "IsotropicCompression",
+    "cell_pressure",
     "SHEAR_SYSTEMS",
     "ProtocolResult",
     "generate",
@@ -484,11 +486,121 @@ class SimpleShear:
                 _Phase("shear", 10**9, start, enough, 1)]
 
 
+def cell_pressure(state: MDState) -> float:
+    """Mean contact pressure of a periodic cell, ``p = sum_c f_n,c |l_c| / (d V)``.
+
+    The trace over ``d`` of the Love--Weber stress ``V^-1 sum_c f_c (x) l_c``
+    (``l_c`` the minimum-image branch vector, along the normal, so that
+    ``f_c . l_c = f_n,c |l_c|``), from the last force evaluation.
+    """
+    from .kernels import pair_geometry
+
+    on = state.overlap > 0
+    if not np.any(on):
+        return 0.0
+    pr = state.pairs[on]
+    delta, _, _ = pair_geometry(state.x, pr[:, 0], pr[:, 1], state.box_lengths, state.periodic, state.le_offset,
+                                state.shear_rate * state.box_lengths[1], state.lees_edwards)
+    dist = np.sqrt(np.sum(delta * delta, axis=1))
+    return float(np.sum(state.fn[on] * dist) / (state.dim * np.prod(state.box_lengths)))
+
+
+@dataclass(frozen=True)
+class IsotropicCompression:
+    """Isotropic compression of a periodic cell to a target pressure (3D, or 2D with ``dim = 2``).
+
+    Pinned here: ``n`` particles of the paper's material (radii uniform in
+    [3.7, 7.5] mm, mu = 0.4, e_n = 0.2, density 2600, linear law with
+    ``k_n = kappa p d^(d-2)``), no gravity, no walls, the cell periodic in
+    every direction. Initial state: a cubic (3D) or hexagonal (2D) lattice of
+    pitch ``2 R_max (1 + LATTICE_GAP)`` filling the cell. Every ``block``
+    steps the cell and the positions shrink affinely by the factor
+    ``1 - eps' dt block`` with the servo-controlled strain rate
+    ``eps' = eps'_0 clip(1 - p / p_target, -1, 1)``, ``eps'_0`` that of the
+    inertial number ``inertial`` (module docstring) and ``p`` the contact
+    pressure (:func:`cell_pressure`): full speed in the loose phase, slower near
+    the target, expansion above it. Stopping rule: ``|p / p_target - 1| <=
+    pressure_tol`` and the static check (``ke_tol``, ``force_tol``). Pressure
+    ``p_target = 1e4`` Pa (N/m in 2D), as the uniaxial lid.
+    """
+
+    n: int = 4000
+    dim: int = 3
+    r_min: float = 3.7e-3
+    r_max: float = 7.5e-3
+    density: float = 2600.0
+    mu: float = 0.4
+    e_n: float = 0.2
+    normal: str = "linear"
+    pressure: float = 1.0e4
+    stiffness_level: float = STIFFNESS_LEVEL
+    inertial: float = COMPRESSION_INERTIAL
+    block: int = 20
+    pressure_tol: float = 0.01
+    ke_tol: float = STATIC_KE_TOL
+    force_tol: float = STATIC_FORCE_TOL
+    max_steps: int = 2_000_000
+    hold_as_loaded: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.dim not in (2, 3):
+            raise OptionError(f"isotropic.dim: must be 2 or 3, got {self.dim}")
+        if not (self.pressure > 0 and self.pressure_tol > 0 and self.block >= 1):
+            raise OptionError(f"isotropic: pressure, pressure_tol must be positive and block >= 1, got "
+                              f"{self.pressure}, {self.pressure_tol}, {self.block}")
+
+    def law(self) -> ContactLaw:
+        d = _mean_diameter(self.r_min, self.r_max)
+        return ContactLaw(self.normal, self.stiffness_level * self.pressure * d ** (self.dim - 2), self.e_n, self.mu)
+
+    def strain_rate(self) -> float:
+        """``eps'_0 = I / (d sqrt(rho / p))``, the full compression rate."""
+        return self.inertial / (_mean_diameter(self.r_min, self.r_max) * math.sqrt(self.density / self.pressure))
+
+    def initial_state(self, seed: int, kernel: str = "auto", integrator: str = "verlet") -> MDState:
+        if integrator == "moreau_jean":
+            raise OptionError("isotropic: an MD protocol; contact dynamics cannot run it (the affine shrinking of "
+                              "the cell would interpenetrate rigid particles)")
+        rng = np.random.default_rng(seed)
+        radii = rng.uniform(self.r_min, self.r_max, self.n)
+        pitch = 2.0 * self.r_max * (1.0 + LATTICE_GAP)
+        if self.dim == 2:
+            nx = int(math.ceil(math.sqrt(self.n / (math.sqrt(3) / 2))))
+            ny = int(math.ceil(self.n / nx))
+            ny += ny % 2
+            shape: tuple[int, ...] = (nx, ny)
+            hi: tuple[float, ...] = (nx * pitch, ny * pitch * math.sqrt(3) / 2)
+        else:
+            m = int(math.ceil(self.n ** (1.0 / 3.0) - 1e-9))
+            shape = (m, m, m)
+            hi = (m * pitch,) * 3
+        x = _lattice(self.n, self.dim, pitch, shape, None, rng) + pitch / 4
+        return new_state(x, radii, law_pp=self.law(), density=self.density, box=((0.0,) * self.dim, hi),
+                         periodic=(True,) * self.dim, kernel=kernel, integrator=integrator,
+                         meta={"protocol": "isotropic", "params": asdict(self), "seed": seed})
+
+    def phases(self) -> list[_Phase]:
+        rate0 = self.strain_rate()
+
+        def shrink(s: MDState) -> None:
+            rate = rate0 * min(1.0, max(-1.0, 1.0 - cell_pressure(s) / self.pressure))
+            f = 1.0 - rate * s.dt * self.block
+            s.x[:] = s.box_lo + (s.x - s.box_lo) * f
+            s.box_hi[:] = s.box_lo + s.box_lengths * f
+
+        def done(s: MDState) -> bool:
+            if abs(cell_pressure(s) / self.pressure - 1.0) > self.pressure_tol:
+                return False
+            return static_check(s, self.ke_tol, self.force_tol).met
+
+        return [_Phase("compress", self.max_steps, lambda s: None, done, self.block, self.block, shrink)]
+
+
 PROTOCOLS: dict[str, type] = {"biaxial": BiaxialCompression, "uniaxial": UniaxialCompression,
-                              "shear": BiaxialShear, "simple_shear": SimpleShear}
+                              "shear": BiaxialShear, "simple_shear": SimpleShear, "isotropic": IsotropicCompression}
 """Protocol names of ``contactopt generate``."""
 
-Protocol = BiaxialCompression | UniaxialCompression | BiaxialShear | SimpleShear
+Protocol = BiaxialCompression | UniaxialCompression | BiaxialShear | SimpleShear | IsotropicCompression
 
 
 def _record(state: MDState, protocol: Protocol) -> ContactNetwork:
@@ -557,7 +669,7 @@ def generate(
 
     Parameters
     ----------
-    protocol : BiaxialCompression, UniaxialCompression, BiaxialShear or SimpleShear
+    protocol : BiaxialCompression, UniaxialCompression, BiaxialShear, SimpleShear or IsotropicCompression
         The protocol and its parameters (defaults pinned in this module).
     seed : int
         Seed of the initial radii, lattice jitter and assignment.
@@ -678,9 +790,11 @@ def generate(
             if phase.block:
                 remaining = min(remaining, phase.block - state.phase_step % phase.block)
             try:
+                # snap acts on records (phase_step multiples) or on snapshot_every multiples only
+                snap_every = 1 if every else (snapshot_every if on_snapshot is not None else 0)
                 res = run(state, remaining, until=phase.until, check_every=phase.check_every, callback=callback,
-                          progress_every=progress_every, snapshot_every=1, on_snapshot=snap, checkpoint=checkpoint,
-                          checkpoint_every=checkpoint_every)
+                          progress_every=progress_every, snapshot_every=snap_every, on_snapshot=snap,
+                          checkpoint=checkpoint, checkpoint_every=checkpoint_every)
                 stop = res.status
                 if stop not in ("stopped", "interrupted"):
                     if res.status == "until" or state.phase_step >= phase.max_steps:
