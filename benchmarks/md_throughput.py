@@ -12,9 +12,23 @@ imported. If ``lmp`` (Debian package ``lammps``) is on the PATH the same
 packing runs there and the ratio is printed; otherwise the absolute figures
 are printed and the peer is reported absent.
 
-Usage: ``python benchmarks/md_throughput.py [--large] [--steps S] [--no-lammps]``
-(``--large`` adds N = 64 000 and 128 000 to the scaling sweep). Writes
-``benchmarks/results/md_throughput.json``.
+Protocol packings (``--cases protocol``): the final states of contactopt's own
+protocols, seed 0 -- ``isotropic`` (:class:`~contactopt.md.protocols.IsotropicCompression`,
+a periodic 3D cell at 1e4 Pa, radii 3.7-7.5 mm) and ``biaxial`` (the 2D
+biaxial compression, its four walls then held fixed) -- written with
+:func:`contactopt.io.lammps_data.write_lammps_data`, so that both engines start
+from the same positions, velocities, spins and masses with zero contact
+history; the protocol's linear law with friction (LAMMPS ``gran/hooke/history``,
+walls ``fix wall/gran hooke`` as contactopt's frictionless wall law) and without
+(contactopt tangential ``"none"``, LAMMPS ``gran/hooke`` with ``xmu = 0``), the
+time step of contactopt's state, skin 0.2 mean radius in both. The two engines
+alternate ``--repeats`` times (contactopt, LAMMPS, contactopt, ...); the best
+of each is kept. The packings are generated once and kept in ``--cache``.
+
+Usage: ``python benchmarks/md_throughput.py [--cases lattice,protocol] [--large] [--steps S] [--no-lammps]
+[--repeats K] [--cache DIR] [--sizes 4000,...]`` (``--large`` adds N = 64 000 and 128 000 to the scaling
+sweep). Writes ``benchmarks/results/md_throughput.json`` (the sections of the cases run replace those of
+the file, the others are kept).
 """
 
 from __future__ import annotations
@@ -25,6 +39,7 @@ for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MK
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
+import copy  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import re  # noqa: E402
@@ -33,13 +48,19 @@ import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 from contactopt.io._files import atomic_write  # noqa: E402
-from contactopt.md.contact_law import ContactLaw, linear_damping_ratio  # noqa: E402
+from contactopt.io.lammps_data import write_lammps_data  # noqa: E402
+from contactopt.md.boundaries import PlaneWall  # noqa: E402
+from contactopt.md.contact_law import P_DAMP, P_GT, P_KT, ContactLaw, linear_damping_ratio  # noqa: E402
+from contactopt.md.export import to_network  # noqa: E402
+from contactopt.md.protocols import PROTOCOLS, generate  # noqa: E402
 from contactopt.md.simulation import new_state, run  # noqa: E402
+from contactopt.md.state import MDState, load_checkpoint, save_checkpoint  # noqa: E402
 
 R = 1e-3
 DENSITY = 2600.0
@@ -139,14 +160,126 @@ def lammps(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int, dt: fl
             "particle_steps_per_s": natoms * nsteps / sec}
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--large", action="store_true", help="add N = 64000 and 128000 to the scaling sweep")
-    ap.add_argument("--steps", type=int, default=2000, help="timed steps at N = 4000 (fewer at larger N)")
-    ap.add_argument("--no-lammps", action="store_true", help="do not run LAMMPS even if it is installed")
-    args = ap.parse_args(argv)
-    results: dict[str, object] = {"python": sys.version.split()[0], "threads": 1,
-                                  "references": {"yade": YADE_REF, "lammps": LAMMPS_REF}}
+def lammps_exe() -> str | None:
+    return shutil.which("lmp") or shutil.which("lmp_serial")
+
+
+def run_lammps(exe: str, data: Path, dim: int, boundary: str, styles: list[str], skin: float, dt: float,
+               steps: int) -> dict[str, float]:
+    """Run ``steps`` steps (after 50) of the packing in ``data`` with the force styles ``styles``."""
+    script = data.parent / "in.bench"
+    script.write_text("\n".join([
+        "units si", f"dimension {dim}", "atom_style sphere", f"boundary {boundary}", "comm_modify vel yes",
+        f"read_data {data}", *styles, f"neighbor {skin!r} bin", "neigh_modify delay 0 every 1 check yes",
+        "fix 1 all nve/sphere" + (" disc" if dim == 2 else ""), *(["fix 2 all enforce2d"] if dim == 2 else []),
+        f"timestep {dt!r}", "thermo 0", "run 50", f"run {steps}",
+    ]) + "\n")
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    out = subprocess.run([exe, "-in", str(script), "-log", "none"], capture_output=True, text=True, env=env,
+                         cwd=data.parent, timeout=3600)
+    if out.returncode != 0:
+        return {"error": (out.stdout + out.stderr)[-800:]}  # type: ignore[dict-item]
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms", out.stdout)
+    sec, nsteps, natoms = float(loops[-1][0]), int(loops[-1][1]), int(loops[-1][2])
+    return {"n": natoms, "steps": nsteps, "seconds": sec, "per_step": sec / nsteps,
+            "particle_steps_per_s": natoms * nsteps / sec}
+
+
+def protocol_state(name: str, n: int, cache: Path) -> MDState:
+    """Final state of contactopt's protocol ``name`` with ``n`` particles, seed 0 (kept in ``cache``)."""
+    path = cache / f"{name}_{n}.npz"
+    if path.exists():
+        return load_checkpoint(path)
+    t0 = time.perf_counter()
+    res = generate(replace(PROTOCOLS[name](), n=n), seed=0, kernel="numba", progress_every=0)
+    print(f"  generated {name} N={n}: {res.status} after {res.state.step} steps, "
+          f"{time.perf_counter() - t0:.0f} s", flush=True)
+    cache.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(res.state, path)
+    return res.state
+
+
+def protocol_laws(name: str, friction: bool) -> tuple[ContactLaw, ContactLaw]:
+    proto = PROTOCOLS[name]()
+    pp, pw = proto.laws() if hasattr(proto, "laws") else (proto.law(), proto.law())
+    if not friction:
+        pp = replace(pp, mu=0.0, tangential="none")
+    return pp, pw
+
+
+def fresh_state(final: MDState, law_pp: ContactLaw, law_pw: ContactLaw) -> MDState:
+    """The packing of ``final`` with zero contact history, its walls fixed where they are."""
+    walls = [PlaneWall(tuple(float(c) for c in p), tuple(float(c) for c in nrm), name=nm)
+             for p, nrm, nm in zip(final.wall_points(), final.wall_normal, final.wall_names)]
+    return new_state(final.x, final.radius, law_pp=law_pp, law_pw=law_pw, masses=final.mass, velocities=final.v,
+                     spins=final.w, box=(final.box_lo, final.box_hi), periodic=final.periodic, walls=walls,
+                     kernel="numba")
+
+
+def lammps_styles(st: MDState) -> tuple[str, list[str]]:
+    """LAMMPS boundary and force styles for the laws and walls of ``st`` (damping matched at the mean mass)."""
+    pp, pw = st.law_pp, st.law_pw
+    m = float(np.mean(st.mass))
+    prm = pp.params()
+    gamma_n = float(prm[P_DAMP]) * math.sqrt(pp.k_n / (0.5 * m))
+    if pp.tangential == "spring" and pp.mu > 0:
+        styles = [f"pair_style gran/hooke/history {pp.k_n!r} {float(prm[P_KT]) * pp.k_n!r} {gamma_n!r} "
+                  f"{float(prm[P_GT]) * gamma_n!r} {pp.mu!r} 1"]
+    else:
+        styles = [f"pair_style gran/hooke {pp.k_n!r} 0.0 {gamma_n!r} 0.0 0.0 0"]
+    styles.append("pair_coeff * *")
+    gamma_w = float(pw.params()[P_DAMP]) * math.sqrt(pw.k_n / m)
+    if pw.mu > 0 and st.n_walls:
+        raise SystemExit("md_throughput: frictional walls are not mapped to LAMMPS here")
+    names = list(st.wall_names)
+    pts = st.wall_points()
+    for a, ax in enumerate("xyz"[: st.dim]):
+        if f"{ax}-" in names:
+            lo, hi = pts[names.index(f"{ax}-"), a], pts[names.index(f"{ax}+"), a]
+            styles.append(f"fix w{ax} all wall/gran hooke {pw.k_n!r} 0.0 {gamma_w!r} 0.0 0.0 0 {ax}plane "
+                          f"{float(lo)!r} {float(hi)!r}")
+    flags = ["p" if p else "f" for p in st.periodic] + ([] if st.dim == 3 else ["p"])
+    return " ".join(flags), styles
+
+
+def protocol_case(name: str, n: int, friction: bool, steps: int, repeats: int, cache: Path,
+                  use_lammps: bool) -> dict[str, object]:
+    """Both engines on the protocol packing, alternated ``repeats`` times; best of each."""
+    final = protocol_state(name, n, cache)
+    base = fresh_state(final, *protocol_laws(name, friction))
+    exe = lammps_exe() if use_lammps else None
+    ours_rows, peer_rows = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / "packing.data"
+        write_lammps_data(to_network(base), data)
+        boundary, styles = lammps_styles(base)
+        for _ in range(repeats):
+            st = copy.deepcopy(base)
+            run(st, 50, progress_every=0)
+            t0 = time.perf_counter()
+            run(st, steps, progress_every=0)
+            sec = time.perf_counter() - t0
+            ours_rows.append({"n": st.n, "steps": steps, "seconds": sec, "per_step": sec / steps,
+                              "particle_steps_per_s": st.n * steps / sec, "rebuilds": st.n_rebuilds - 1,
+                              "z": 2.0 * np.count_nonzero(st.overlap > 0) / st.n, "dt": st.dt})
+            if exe is not None:
+                peer_rows.append(run_lammps(exe, data, st.dim, boundary, styles, base.skin, base.dt, steps))
+    best = max(ours_rows, key=lambda r: float(r["particle_steps_per_s"]))
+    entry: dict[str, object] = {"contactopt": best, "contactopt_all": [r["particle_steps_per_s"] for r in ours_rows],
+                                "law": base.law_pp.to_dict(), "lammps_styles": styles}
+    if exe is None:
+        entry["lammps"] = "absent"
+    elif any("error" in r for r in peer_rows):
+        entry["lammps"] = next(r for r in peer_rows if "error" in r)
+    else:
+        peer = max(peer_rows, key=lambda r: float(r["particle_steps_per_s"]))
+        entry["lammps"] = peer
+        entry["lammps_all"] = [r["particle_steps_per_s"] for r in peer_rows]
+        entry["ratio_to_lammps"] = float(best["particle_steps_per_s"]) / float(peer["particle_steps_per_s"])
+    return entry
+
+
+def lattice_cases(args: argparse.Namespace, results: dict[str, object]) -> None:
     cases = [("3d_4000", 3, 4000), ("3d_32000", 3, 32000), ("2d_4000", 2, 4000)]
     main_rows = {}
     for name, dim, n in cases:
@@ -182,7 +315,54 @@ def main(argv: list[str] | None = None) -> int:
         sweep.append({"n": row["n"], "per_step": row["per_step"]})
         print(f"  {row['n']:7d}  {1e3 * row['per_step']:9.3f}  {1e9 * row['per_step'] / row['n']:7.1f}", flush=True)
     results["scaling_3d"] = sweep
+
+
+def protocol_cases(args: argparse.Namespace, results: dict[str, object]) -> None:
+    rows: dict[str, object] = {}
+    for name in ("isotropic", "biaxial"):
+        for n in args.sizes:
+            for friction in (True, False):
+                key = f"{name}_{n}_{'friction' if friction else 'frictionless'}"
+                steps = max(100, int(args.steps * 4000 / n))
+                entry = protocol_case(name, n, friction, steps, args.repeats, Path(args.cache), not args.no_lammps)
+                rows[key] = entry
+                ours_row = entry["contactopt"]
+                assert isinstance(ours_row, dict)
+                line = (f"{key:32s} contactopt {ours_row['particle_steps_per_s']:.3g} particle-steps/s "
+                        f"(z={ours_row['z']:.2f}, {ours_row['rebuilds']} rebuilds)")
+                if "ratio_to_lammps" in entry:
+                    peer = entry["lammps"]
+                    assert isinstance(peer, dict)
+                    line += f"  | LAMMPS {peer['particle_steps_per_s']:.3g}  ratio {entry['ratio_to_lammps']:.2f}"
+                else:
+                    line += f"  | LAMMPS {entry['lammps'] if isinstance(entry['lammps'], str) else 'failed'}"
+                print(line, flush=True)
+    results["protocol_cases"] = rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", default="lattice,protocol", help="comma-separated: lattice, protocol")
+    ap.add_argument("--large", action="store_true", help="add N = 64000 and 128000 to the scaling sweep")
+    ap.add_argument("--steps", type=int, default=2000, help="timed steps at N = 4000 (fewer at larger N)")
+    ap.add_argument("--no-lammps", action="store_true", help="do not run LAMMPS even if it is installed")
+    ap.add_argument("--repeats", type=int, default=2, help="protocol cases: alternations of the two engines")
+    ap.add_argument("--sizes", default="4000", help="protocol cases: particle numbers, comma-separated")
+    ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "contactopt_md_packings"),
+                    help="protocol cases: where the generated packings are kept")
+    args = ap.parse_args(argv)
+    args.sizes = [int(v) for v in args.sizes.split(",")]
+    chosen = set(args.cases.split(","))
+    if not chosen <= {"lattice", "protocol"}:
+        raise SystemExit(f"--cases: expected lattice and/or protocol, got {args.cases!r}")
     out = Path(__file__).parent / "results" / "md_throughput.json"
+    results: dict[str, object] = json.loads(out.read_text()) if out.exists() else {}
+    results.update({"python": sys.version.split()[0], "threads": 1,
+                    "references": {"yade": YADE_REF, "lammps": LAMMPS_REF}})
+    if "lattice" in chosen:
+        lattice_cases(args, results)
+    if "protocol" in chosen:
+        protocol_cases(args, results)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(out, lambda fh: fh.write(json.dumps(results, indent=2) + "\n"))
     print(f"wrote {out}")

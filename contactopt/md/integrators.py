@@ -188,7 +188,7 @@ def advance(state: MDState, n_steps: int) -> None:
 
     With velocity Verlet and the compiled kernel (no Lees--Edwards), the steps
     run in blocks inside one compiled function
-    (:func:`contactopt.md.jitted.verlet_block`), returning to Python only to
+    (``verlet_block`` of :mod:`contactopt.md.kernels`), returning to Python only to
     rebuild the Verlet list; otherwise :func:`step` is called ``n_steps`` times.
     """
     done = 0

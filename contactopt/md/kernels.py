@@ -15,6 +15,18 @@ the other periodic directions.
 Lever arms: ``l_i = (R_i - delta/2) n``, ``l_j = -(R_j - delta/2) n`` (contact
 point dividing the overlap equally); ``u = v_j + w_j x l_j - v_i - w_i x l_i``;
 torques ``l_j x f`` on j and ``l_i x (-f)`` on i.
+
+Compiled loops (:func:`compiled`): besides the force loops, the half steps
+of velocity Verlet, a cell-list search of the Verlet list, and
+``verlet_block``, which runs up to ``n_steps`` velocity-Verlet steps without
+returning to Python, doing per step exactly the operations of
+:func:`contactopt.md.integrators.step` with the compiled kernel: half kick and
+drift, first half of the wall update, the skin test of
+:func:`contactopt.md.neighbors.needs_rebuild`, gravity, pair and wall forces,
+second half kick of particles and walls, ``time += dt``. It stops right after
+the drift when the skin test asks for a new list (the caller rebuilds it and
+finishes that step), so that a run by blocks is bit-identical to a run step by
+step (``tests/test_md_block.py``). Lees--Edwards runs are not run by blocks.
 """
 
 from __future__ import annotations
@@ -156,8 +168,7 @@ def _pair_forces_loop(
     overlap_out: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled by numba; the tests run it compiled
     # written with scalars (2D as 3D with z = 0 and w = (0, 0, w_z)) so that
-    # everything stays in registers; one division by the distance, the slip
-    # test on squared magnitudes (round-off away from the numpy path)
+    # everything stays in registers
     d3 = x.shape[1] == 3
     hertz = params[P_NORMAL] != 0.0
     kn0 = params[P_KN]
@@ -207,10 +218,9 @@ def _pair_forces_loop(
                 ft_out[a, 2] = 0.0
                 xi[a, 2] = 0.0
             continue
-        inv = 1.0 / dist
-        nx = dx * inv
-        ny = dy * inv
-        nz = dz * inv
+        nx = dx / dist
+        ny = dy / dist
+        nz = dz / dist
         ai = ri - 0.5 * ov
         aj = -(rj - 0.5 * ov)
         lix = ai * nx
@@ -269,13 +279,13 @@ def _pair_forces_loop(
             ox = xi[a, 0]
             oy = xi[a, 1]
             oz = xi[a, 2] if d3 else 0.0
-            old2 = ox * ox + oy * oy + oz * oz
+            old_len = math.sqrt(ox * ox + oy * oy + oz * oz)
             xn = ox * nx + oy * ny + oz * nz
             xsx = ox - xn * nx
             xsy = oy - xn * ny
             xsz = oz - xn * nz
-            new2 = xsx * xsx + xsy * xsy + xsz * xsz
-            scale = math.sqrt(old2 / new2) if new2 > 0.0 else 0.0
+            new_len = math.sqrt(xsx * xsx + xsy * xsy + xsz * xsz)
+            scale = old_len / new_len if new_len > 0.0 else 0.0
             gt = gtr * c
             xsx = xsx * scale + utx * dt
             xsy = xsy * scale + uty * dt
@@ -283,16 +293,15 @@ def _pair_forces_loop(
             ftx = -kt * xsx - gt * utx
             fty = -kt * xsy - gt * uty
             ftz = -kt * xsz - gt * utz
-            mag2 = ftx * ftx + fty * fty + ftz * ftz
-            if mag2 > cap * cap:
-                ratio = cap / math.sqrt(mag2)
+            mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+            if mag > cap:
+                ratio = cap / mag
                 ftx = ftx * ratio
                 fty = fty * ratio
                 ftz = ftz * ratio
-                ikt = 1.0 / kt
-                xsx = -(ftx + gt * utx) * ikt
-                xsy = -(fty + gt * uty) * ikt
-                xsz = -(ftz + gt * utz) * ikt
+                xsx = -(ftx + gt * utx) / kt
+                xsy = -(fty + gt * uty) / kt
+                xsz = -(ftz + gt * utz) / kt
         elif tang == 2:
             gt = gtr * 2.0 * math.sqrt(me * ktan)
             utl = math.sqrt(utx * utx + uty * uty + utz * utz)
@@ -589,16 +598,233 @@ def numba_available() -> bool:
         return False
     return True
 
+def _cell_pairs_loop(x: NDArray[np.float64], radius: NDArray[np.float64], skin: float, lo: NDArray[np.float64],
+                     box_l: NDArray[np.float64], periodic: NDArray[np.bool_], cap: int) -> tuple[
+        NDArray[np.int64], int]:  # pragma: no cover - compiled by numba
+    """Pairs ``(i < j)`` with minimum-image surface gap below ``skin``, found through a cell list.
+
+    Cells of side at least ``2 R_max + skin`` (periodic directions: the box
+    divided into whole cells, positions already wrapped into it; the others:
+    the particles' extent); every particle is tested against the particles of
+    its own and the adjacent cells (each cell once, also when the periodic
+    images of two adjacent cells coincide). Returns the flat keys
+    ``i n + j`` (unsorted) in an array of size ``cap`` and their count, or
+    ``-1`` if ``cap`` was too small.
+    """
+    n, d = x.shape
+    reach = 2.0 * np.max(radius) + skin
+    nc = np.ones(3, dtype=np.int64)
+    side = np.ones(3)
+    org = np.zeros(3)
+    for a in range(d):
+        if periodic[a]:
+            org[a] = lo[a]
+            ext = box_l[a]
+        else:
+            mn = np.min(x[:, a])
+            org[a] = mn
+            ext = np.max(x[:, a]) - mn
+        nc[a] = max(1, int(ext / reach))
+        side[a] = ext / nc[a] if ext > 0.0 else 1.0
+    n_cells = nc[0] * nc[1] * nc[2]
+    cell = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        c = 0
+        for a in range(d):
+            k = int((x[i, a] - org[a]) / side[a])
+            k = min(max(k, 0), nc[a] - 1)
+            c = c * nc[a] + k
+        cell[i] = c
+    start = np.zeros(n_cells + 1, dtype=np.int64)
+    for i in range(n):
+        start[cell[i] + 1] += 1
+    for c in range(n_cells):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    members = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        members[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    # the distinct adjacent cells of every cell (images coincide when a periodic direction has < 3 cells)
+    nb = np.empty((n_cells, 27), dtype=np.int64)
+    n_nb = np.zeros(n_cells, dtype=np.int64)
+    ci = np.zeros(3, dtype=np.int64)
+    off = np.zeros(3, dtype=np.int64)
+    for c0 in range(n_cells):
+        rem = c0
+        for a in range(d - 1, -1, -1):
+            ci[a] = rem % nc[a]
+            rem //= nc[a]
+        for o in range(3**d):
+            rem = o
+            for a in range(d - 1, -1, -1):
+                off[a] = rem % 3 - 1
+                rem //= 3
+            c = 0
+            ok = True
+            for a in range(d):
+                k = ci[a] + off[a]
+                if k < 0 or k >= nc[a]:
+                    if periodic[a]:
+                        k = k % nc[a]
+                    else:
+                        ok = False
+                c = c * nc[a] + k
+            if not ok:
+                continue
+            seen = False
+            for q in range(n_nb[c0]):
+                if nb[c0, q] == c:
+                    seen = True
+            if not seen:
+                nb[c0, n_nb[c0]] = c
+                n_nb[c0] += 1
+    keys = np.empty(cap, dtype=np.int64)
+    count = 0
+    reach2 = reach * reach
+    for i in range(n):
+        ri = radius[i]
+        c0 = cell[i]
+        for q in range(n_nb[c0]):
+            c = nb[c0, q]
+            for m in range(start[c], start[c + 1]):
+                j = members[m]
+                if j <= i:
+                    continue
+                s2 = 0.0
+                for a in range(d):
+                    e = x[j, a] - x[i, a]
+                    if periodic[a]:
+                        e -= box_l[a] * np.rint(e / box_l[a])
+                    s2 += e * e
+                if s2 < reach2 and math.sqrt(s2) - ri - radius[j] < skin:
+                    if count >= cap:
+                        return keys, -1
+                    keys[count] = i * n + j
+                    count += 1
+    return keys, count
+
+
+def _verlet_block_loop(
+    n_steps: int,
+    time: NDArray[np.float64],
+    x: NDArray[np.float64],
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    inertia: NDArray[np.float64],
+    gravity_acc: NDArray[np.float64],
+    pi: NDArray[np.int64],
+    pj: NDArray[np.int64],
+    xi: NDArray[np.float64],
+    params_pp: NDArray[np.float64],
+    dt: float,
+    box_l: NDArray[np.float64],
+    periodic: NDArray[np.bool_],
+    force: NDArray[np.float64],
+    torque: NDArray[np.float64],
+    fn: NDArray[np.float64],
+    ft: NDArray[np.float64],
+    overlap: NDArray[np.float64],
+    x_ref: NDArray[np.float64],
+    skin: float,
+    le_ref: float,
+    wk: NDArray[np.int64],
+    wj: NDArray[np.int64],
+    wall_xi: NDArray[np.float64],
+    params_pw: NDArray[np.float64],
+    wall_normal: NDArray[np.float64],
+    wall_point0: NDArray[np.float64],
+    wall_s: NDArray[np.float64],
+    wall_s_ref: NDArray[np.float64],
+    wall_v: NDArray[np.float64],
+    wall_kind: NDArray[np.int64],
+    wall_drive_v: NDArray[np.float64],
+    wall_load: NDArray[np.float64],
+    wall_mass: NDArray[np.float64],
+    wall_drag: NDArray[np.float64],
+    cyl_point: NDArray[np.float64],
+    cyl_axis: NDArray[np.float64],
+    cyl_radius: float,
+    wall_force: NDArray[np.float64],
+    wall_fn: NDArray[np.float64],
+    wall_ft: NDArray[np.float64],
+    wall_overlap: NDArray[np.float64],
+    wall_nrm: NDArray[np.float64],
+) -> tuple[int, bool]:  # pragma: no cover - compiled by numba
+    """A block of velocity-Verlet steps (module docstring); returns (steps completed, stopped for a rebuild).
+
+    When the second value is True, the returned count excludes that step:
+    its drift and first wall half-step are done, its forces and second half
+    kick are not. ``time[0]`` is advanced by ``dt`` per completed step.
+    """
+    n_w = wall_s.shape[0]
+    d = x.shape[1]
+    points = np.empty((n_w, d))
+    for s in range(n_steps):
+        d_max2 = _drift_jit(x, v, w, force, torque, mass, inertia, dt, x_ref)
+        if n_w > 0:
+            _walls_first_jit(wall_kind, wall_s, wall_v, wall_drive_v, wall_load, wall_force, wall_drag, wall_mass, dt)
+        d_max = math.sqrt(d_max2)
+        ws = 0.0
+        for k in range(n_w):
+            ws = max(ws, abs(wall_s[k] - wall_s_ref[k]))
+        if 2.0 * d_max + abs(le_ref) >= skin or d_max + ws >= skin:
+            return s, True
+        _gravity_jit(force, torque, mass, gravity_acc)
+        if pi.shape[0]:
+            _pair_jit(x, v, w, radius, mass, pi, pj, xi, params_pp, dt, box_l, periodic, 0.0, 0.0, False, force,
+                      torque, fn, ft, overlap)
+        if wk.shape[0]:
+            for k in range(n_w):
+                for a in range(d):
+                    points[k, a] = wall_point0[k, a] + wall_s[k] * wall_normal[k, a]
+            _wall_jit(x, v, w, radius, mass, wk, wj, wall_xi, params_pw, dt, wall_normal, points, wall_v, cyl_point,
+                      cyl_axis, cyl_radius, force, torque, wall_force, wall_fn, wall_ft, wall_overlap, wall_nrm)
+        else:
+            for k in range(n_w):
+                wall_force[k] = 0.0
+        _kick_jit(v, w, force, torque, mass, inertia, dt)
+        if n_w > 0:
+            _walls_second_jit(wall_kind, wall_v, wall_load, wall_force, wall_drag, wall_mass, dt)
+        time[0] += dt
+    return n_steps, False
+
+
+_LOOPS: dict[str, Callable[..., Any]] = {"pair": _pair_forces_loop, "wall": _wall_forces_loop, "drift": _drift_loop, "kick": _kick_loop,
+          "gravity": _gravity_loop, "walls_first": _walls_first_loop, "walls_second": _walls_second_loop,
+          "cell_pairs": _cell_pairs_loop}
+_COMPILED: dict[str, Callable[..., Any]] = {}
+# what _verlet_block_loop calls: the compiled loops once compile_all has run (numba resolves them when it
+# compiles the block; the block lives in this file so that numba's cache of it expires with the loops')
+_pair_jit: Callable[..., Any] = _pair_forces_loop
+_wall_jit: Callable[..., Any] = _wall_forces_loop
+_drift_jit: Callable[..., Any] = _drift_loop
+_kick_jit: Callable[..., Any] = _kick_loop
+_gravity_jit: Callable[..., Any] = _gravity_loop
+_walls_first_jit: Callable[..., Any] = _walls_first_loop
+_walls_second_jit: Callable[..., Any] = _walls_second_loop
+
 
 def compiled(name: str) -> Callable[..., Any]:
-    """The numba-compiled loop ``name`` (a key of :data:`contactopt.md.jitted.LOOPS`).
+    """The numba-compiled loop ``name`` (``"pair"``, ``"wall"``, ``"drift"``, ``"kick"``, ``"gravity"``,
+    ``"walls_first"``, ``"walls_second"``, ``"cell_pairs"``, ``"verlet_block"``).
 
-    The loops are compiled on first use (:mod:`contactopt.md.jitted`, no fastmath),
-    so the arithmetic is that of the numpy path up to summation order.
+    Compiled on first use with ``numba.njit(cache=True, nogil=True)`` and no
+    fastmath, so the arithmetic is that of the numpy path up to summation order.
     """
-    from .jitted import LOOPS
+    if not _COMPILED:
+        import numba
 
-    return LOOPS[name]
+        jit: Any = numba.njit(cache=True, nogil=True)
+        for key, loop in _LOOPS.items():
+            _COMPILED[key] = jit(loop)
+        g = globals()
+        for key in ("pair", "wall", "drift", "kick", "gravity", "walls_first", "walls_second"):
+            g[f"_{key}_jit"] = _COMPILED[key]
+        _COMPILED["verlet_block"] = jit(_verlet_block_loop)
+    return _COMPILED[name]
 
 
 def pair_forces_numba(*args: Any) -> None:
@@ -628,3 +854,4 @@ def get_kernel(name: str) -> Callable[..., None]:
     if name == "numba" and not numba_available():
         raise OptionError("kernel: 'numba' was asked for but numba is not installed; use 'numpy' or 'auto'")
     return pair_forces_numba
+

@@ -1,4 +1,4 @@
-"""Verlet neighbour list with a skin, built with scipy's cKDTree.
+"""Verlet neighbour list with a skin: a compiled cell list (numba kernel) or scipy's cKDTree.
 
 The list holds every particle pair whose surface gap (minimum image) is below
 the skin ``s`` at the rebuild, and every (wall, particle) pair whose gap to the
@@ -7,7 +7,10 @@ wall is below ``s``. Between rebuilds a pair's gap can shrink by at most
 rebuild, ``Delta_LE`` the change of the Lees--Edwards offset) and a wall gap by
 ``d_max + |Delta s_wall|``; the list is rebuilt as soon as either bound reaches
 ``s``, i.e. once a particle has moved more than half the skin in a box with
-fixed walls. Tangential history is carried over by pair identity, so it
+fixed walls. With the numba kernel (no Lees--Edwards) the pairs are found by a
+compiled cell list (cells of side at least ``2 R_max + s``), otherwise by a
+cKDTree query within ``2 R_max + s`` followed by the gap test; both give the
+list sorted by ``(i, j)``. Tangential history is carried over by pair identity, so it
 survives rebuilds. At a rebuild, positions are wrapped back into the periodic
 box (with Lees--Edwards, crossing the gradient boundary shifts the particle by
 the offset and its velocity by the shear velocity ``gamma_dot L_1``).
@@ -22,6 +25,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from ..errors import NetworkError
+from .kernels import compiled, use_numba
 from .state import MDState
 
 __all__ = ["needs_rebuild", "rebuild", "wrap_positions", "transfer_history", "wall_gaps"]
@@ -106,6 +110,8 @@ def _candidate_pairs(state: MDState) -> NDArray[np.int64]:
                 f"box: periodic lengths {L.tolist()} must be at least twice the neighbour reach {reach:.4g} "
                 "(2 R_max + skin); enlarge the box or reduce the skin"
             )
+    if use_numba(state.kernel) and not state.lees_edwards:
+        return _cell_list_pairs(state)
     pts = x - state.box_lo
     owner = np.arange(n)
     if state.lees_edwards:
@@ -134,6 +140,20 @@ def _candidate_pairs(state: MDState) -> NDArray[np.int64]:
     return np.column_stack([keys // n, keys % n]).astype(np.int64)
 
 
+def _cell_list_pairs(state: MDState) -> NDArray[np.int64]:
+    """The compiled cell-list search (:func:`contactopt.md.kernels._cell_pairs_loop`), pairs sorted by (i, j)."""
+    n = state.n
+    cap = max(1024, 2 * state.pairs.shape[0], 8 * n)
+    while True:
+        keys, count = compiled("cell_pairs")(state.x, state.radius, state.skin, state.box_lo, state.box_lengths,
+                                             state.periodic, cap)
+        if count >= 0:
+            break
+        cap *= 2
+    keys = np.sort(keys[:count])
+    return np.column_stack([keys // n, keys % n]).astype(np.int64)
+
+
 def rebuild(state: MDState) -> None:
     """Rebuild the Verlet list in place (wrap, find candidates, carry history over)."""
     from .kernels import pair_geometry
@@ -141,7 +161,7 @@ def rebuild(state: MDState) -> None:
     wrap_positions(state)
     n, d = state.n, state.dim
     cand = _candidate_pairs(state)
-    if cand.size:
+    if cand.size and not (use_numba(state.kernel) and not state.lees_edwards):  # the cell list filters already
         delta, _, _ = pair_geometry(state.x, cand[:, 0], cand[:, 1], state.box_lengths, state.periodic,
                                     state.le_offset, state.shear_rate * state.box_lengths[1], state.lees_edwards)
         gap = np.sqrt(np.sum(delta * delta, axis=1)) - state.radius[cand[:, 0]] - state.radius[cand[:, 1]]
