@@ -26,7 +26,7 @@ alternate ``--repeats`` times (contactopt, LAMMPS, contactopt, ...); the best
 of each is kept. The packings are generated once and kept in ``--cache``.
 
 Usage: ``python benchmarks/md_throughput.py [--cases lattice,protocol] [--large] [--steps S] [--no-lammps]
-[--repeats K] [--cache DIR] [--sizes 4000,...]`` (``--large`` adds N = 64 000 and 128 000 to the scaling
+[--protocols isotropic,biaxial] [--repeats K] [--cache DIR] [--sizes 4000,...]`` (``--large`` adds N = 64 000 and 128 000 to the scaling
 sweep). Writes ``benchmarks/results/md_throughput.json`` (the sections of the cases run replace those of
 the file, the others are kept).
 """
@@ -318,8 +318,8 @@ def lattice_cases(args: argparse.Namespace, results: dict[str, object]) -> None:
 
 
 def protocol_cases(args: argparse.Namespace, results: dict[str, object]) -> None:
-    rows: dict[str, object] = {}
-    for name in ("isotropic", "biaxial"):
+    rows: dict[str, object] = dict(results.get("protocol_cases", {}))  # type: ignore[call-overload]
+    for name in args.protocols.split(","):
         for n in args.sizes:
             for friction in (True, False):
                 key = f"{name}_{n}_{'friction' if friction else 'frictionless'}"
@@ -347,6 +347,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=2000, help="timed steps at N = 4000 (fewer at larger N)")
     ap.add_argument("--no-lammps", action="store_true", help="do not run LAMMPS even if it is installed")
     ap.add_argument("--repeats", type=int, default=2, help="protocol cases: alternations of the two engines")
+    ap.add_argument("--protocols", default="isotropic,biaxial", help="protocol cases: which protocols")
     ap.add_argument("--sizes", default="4000", help="protocol cases: particle numbers, comma-separated")
     ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "contactopt_md_packings"),
                     help="protocol cases: where the generated packings are kept")
