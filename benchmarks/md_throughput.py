@@ -20,8 +20,13 @@ biaxial compression, its four walls then held fixed) -- written with
 from the same positions, velocities, spins and masses with zero contact
 history; the protocol's linear law with friction (LAMMPS ``gran/hooke/history``,
 walls ``fix wall/gran hooke`` as contactopt's frictionless wall law) and without
-(contactopt tangential ``"none"``, LAMMPS ``gran/hooke`` with ``xmu = 0``), the
-time step of contactopt's state, skin 0.2 mean radius in both. The two engines
+(contactopt tangential ``"none"``, LAMMPS ``gran/hooke`` with ``xmu = 0``), and
+on the periodic packing Hertz--Mindlin (contactopt ``"hertz"`` with the modulus
+that gives the linear force at the mean overlap, e_n and mu of the protocol;
+LAMMPS ``pair_style granular`` ``hertz/material`` with E = 2 E*, Poisson 0,
+``damping tsuji`` with the restitution whose alpha is contactopt's beta,
+``tangential mindlin`` with k_t = 2 kt_ratio E* and gamma_t/gamma_n = damping_t);
+the time step of contactopt's state, skin 0.2 mean radius in both. The two engines
 alternate ``--repeats`` times (contactopt, LAMMPS, contactopt, ...); the best
 of each is kept. The packings are generated once and kept in ``--cache``.
 
@@ -52,6 +57,7 @@ from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+from scipy.optimize import brentq  # noqa: E402
 
 from contactopt.io._files import atomic_write  # noqa: E402
 from contactopt.io.lammps_data import write_lammps_data  # noqa: E402
@@ -199,11 +205,20 @@ def protocol_state(name: str, n: int, cache: Path) -> MDState:
     return res.state
 
 
-def protocol_laws(name: str, friction: bool) -> tuple[ContactLaw, ContactLaw]:
+def protocol_laws(name: str, law: str, final: MDState) -> tuple[ContactLaw, ContactLaw]:
+    """The protocol's laws (``law``: ``friction``, ``frictionless``) or ``hertz``: Hertz--Mindlin with the
+    protocol's e_n, mu and the modulus that gives the linear force at the packing's mean overlap."""
     proto = PROTOCOLS[name]()
     pp, pw = proto.laws() if hasattr(proto, "laws") else (proto.law(), proto.law())
-    if not friction:
+    if law == "frictionless":
         pp = replace(pp, mu=0.0, tangential="none")
+    elif law == "hertz":
+        on = final.overlap > 0
+        i, j = final.pairs[on, 0], final.pairs[on, 1]
+        r_eff = final.radius[i] * final.radius[j] / (final.radius[i] + final.radius[j])
+        e_star = float(np.mean(3.0 * pp.k_n / (4.0 * np.sqrt(r_eff * final.overlap[on]))))
+        pp = replace(pp, normal="hertz", k_n=e_star)
+        pw = replace(pw, normal="hertz", k_n=e_star)
     return pp, pw
 
 
@@ -216,9 +231,26 @@ def fresh_state(final: MDState, law_pp: ContactLaw, law_pw: ContactLaw) -> MDSta
                      kernel="numba")
 
 
+def _tsuji_alpha(e: float) -> float:
+    """LAMMPS's ``damping tsuji`` coefficient alpha for restitution ``e`` (its polynomial fit)."""
+    c = (1.2728, -4.2783, 11.087, -22.348, 27.467, -18.022, 4.8218)
+    return float(sum(ck * e**k for k, ck in enumerate(c)))
+
+
 def lammps_styles(st: MDState) -> tuple[str, list[str]]:
     """LAMMPS boundary and force styles for the laws and walls of ``st`` (damping matched at the mean mass)."""
     pp, pw = st.law_pp, st.law_pw
+    flags = ["p" if p else "f" for p in st.periodic] + ([] if st.dim == 3 else ["p"])
+    if pp.normal == "hertz":
+        if st.n_walls:
+            raise SystemExit("md_throughput: Hertz walls are not mapped to LAMMPS here")
+        # E* = E / (2 (1 - nu^2)) with nu = 0; mindlin k_t a = kt_ratio 3/2 k delta^1/2 = 2 kt_ratio E* a;
+        # LAMMPS makes tsuji's alpha from a restitution: the one whose alpha is contactopt's beta
+        beta = float(pp.params()[P_DAMP])
+        e_lmp = float(brentq(lambda e: _tsuji_alpha(e) - beta, 1e-6, 1.0))
+        coeff = (f"pair_coeff * * hertz/material {2.0 * pp.k_n!r} {e_lmp!r} 0.0 tangential mindlin "
+                 f"{2.0 * pp.kt_ratio * pp.k_n!r} {pp.damping_t!r} {pp.mu!r} damping tsuji")
+        return " ".join(flags), ["pair_style granular", coeff]
     m = float(np.mean(st.mass))
     prm = pp.params()
     gamma_n = float(prm[P_DAMP]) * math.sqrt(pp.k_n / (0.5 * m))
@@ -238,15 +270,14 @@ def lammps_styles(st: MDState) -> tuple[str, list[str]]:
             lo, hi = pts[names.index(f"{ax}-"), a], pts[names.index(f"{ax}+"), a]
             styles.append(f"fix w{ax} all wall/gran hooke {pw.k_n!r} 0.0 {gamma_w!r} 0.0 0.0 0 {ax}plane "
                           f"{float(lo)!r} {float(hi)!r}")
-    flags = ["p" if p else "f" for p in st.periodic] + ([] if st.dim == 3 else ["p"])
     return " ".join(flags), styles
 
 
-def protocol_case(name: str, n: int, friction: bool, steps: int, repeats: int, cache: Path,
+def protocol_case(name: str, n: int, law: str, steps: int, repeats: int, cache: Path,
                   use_lammps: bool) -> dict[str, object]:
     """Both engines on the protocol packing, alternated ``repeats`` times; best of each."""
     final = protocol_state(name, n, cache)
-    base = fresh_state(final, *protocol_laws(name, friction))
+    base = fresh_state(final, *protocol_laws(name, law, final))
     exe = lammps_exe() if use_lammps else None
     ours_rows, peer_rows = [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -321,10 +352,12 @@ def protocol_cases(args: argparse.Namespace, results: dict[str, object]) -> None
     rows: dict[str, object] = dict(results.get("protocol_cases", {}))  # type: ignore[call-overload]
     for name in args.protocols.split(","):
         for n in args.sizes:
-            for friction in (True, False):
-                key = f"{name}_{n}_{'friction' if friction else 'frictionless'}"
+            for law in args.laws.split(","):
+                if law == "hertz" and name == "biaxial":
+                    continue  # its walls would need LAMMPS's granular walls
+                key = f"{name}_{n}_{law}"
                 steps = max(100, int(args.steps * 4000 / n))
-                entry = protocol_case(name, n, friction, steps, args.repeats, Path(args.cache), not args.no_lammps)
+                entry = protocol_case(name, n, law, steps, args.repeats, Path(args.cache), not args.no_lammps)
                 rows[key] = entry
                 ours_row = entry["contactopt"]
                 assert isinstance(ours_row, dict)
@@ -348,6 +381,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-lammps", action="store_true", help="do not run LAMMPS even if it is installed")
     ap.add_argument("--repeats", type=int, default=2, help="protocol cases: alternations of the two engines")
     ap.add_argument("--protocols", default="isotropic,biaxial", help="protocol cases: which protocols")
+    ap.add_argument("--laws", default="friction,frictionless,hertz",
+                    help="protocol cases: friction, frictionless (linear), hertz (isotropic only)")
     ap.add_argument("--sizes", default="4000", help="protocol cases: particle numbers, comma-separated")
     ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "contactopt_md_packings"),
                     help="protocol cases: where the generated packings are kept")
