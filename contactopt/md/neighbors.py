@@ -169,7 +169,7 @@ def rebuild(state: MDState) -> None:
     old_keys = state.pairs[:, 0] * n + state.pairs[:, 1]
     new_keys = cand[:, 0] * n + cand[:, 1]
     state.xi = transfer_history(old_keys, state.xi.reshape(-1, d), new_keys)
-    state.pairs = cand
+    state.pairs = np.asfortranarray(cand)  # columns contiguous: the kernels read pairs[:, 0] and pairs[:, 1]
     k_p = cand.shape[0]
     state.fn = np.zeros(k_p)
     state.ft = np.zeros((k_p, d))
@@ -180,7 +180,7 @@ def rebuild(state: MDState) -> None:
     old_w = state.wall_pairs[:, 0] * n + state.wall_pairs[:, 1]
     new_w = wp[:, 0] * n + wp[:, 1]
     state.wall_xi = transfer_history(old_w, state.wall_xi.reshape(-1, d), new_w)
-    state.wall_pairs = wp
+    state.wall_pairs = np.asfortranarray(wp)
     k_w = wp.shape[0]
     state.wall_fn = np.zeros(k_w)
     state.wall_ft = np.zeros((k_w, d))
