@@ -9,7 +9,8 @@ history (``ContactLaw("linear", k_n, e_n=0.2, mu=0.4)``; LAMMPS
 mean pair, gamma_t = gamma_n / 2), velocity Verlet, dt = t_c / 50, skin 0.2 R.
 Threads: numba, BLAS and OpenMP are pinned to one thread before anything is
 imported. If ``lmp`` (Debian package ``lammps``) is on the PATH the same
-packing runs there and the ratio is printed; otherwise the absolute figures
+packing runs there and the ratio is printed (the engines alternate
+``--repeats`` times, the best of each is kept); otherwise the absolute figures
 are printed and the peer is reported absent.
 
 Protocol packings (``--cases protocol``): the final states of contactopt's own
@@ -30,9 +31,10 @@ the time step of contactopt's state, skin 0.2 mean radius in both. The two engin
 alternate ``--repeats`` times (contactopt, LAMMPS, contactopt, ...); the best
 of each is kept. The packings are generated once and kept in ``--cache``.
 
-Usage: ``python benchmarks/md_throughput.py [--cases lattice,protocol] [--large] [--steps S] [--no-lammps]
-[--protocols isotropic,biaxial] [--repeats K] [--cache DIR] [--sizes 4000,...]`` (``--large`` adds N = 64 000 and 128 000 to the scaling
-sweep). Writes ``benchmarks/results/md_throughput.json`` (the sections of the cases run replace those of
+Usage: ``python benchmarks/md_throughput.py [--cases lattice,protocol] [--large] [--steps S]
+[--no-lammps] [--protocols isotropic,biaxial] [--laws friction,frictionless,hertz] [--repeats K]
+[--cache DIR] [--sizes 4000,...]`` (``--large`` adds N = 64 000 and 128 000 to the scaling sweep).
+Writes ``benchmarks/results/md_throughput.json`` (the sections of the cases run replace those of
 the file, the others are kept).
 """
 
@@ -316,9 +318,15 @@ def lattice_cases(args: argparse.Namespace, results: dict[str, object]) -> None:
     for name, dim, n in cases:
         x, radii, box = lattice(n, dim)
         steps = max(100, int(args.steps * 4000 / x.shape[0]))
-        row = ours(x, radii, box, steps)
-        peer = None if args.no_lammps else lammps(x, radii, box, steps, row["dt"])
-        entry: dict[str, object] = {"contactopt": row}
+        rows, peers = [], []
+        for _ in range(args.repeats):  # alternated, best of each
+            rows.append(ours(x, radii, box, steps))
+            peers.append(None if args.no_lammps else lammps(x, radii, box, steps, rows[-1]["dt"]))
+        row = max(rows, key=lambda r: r["particle_steps_per_s"])
+        ok = [q for q in peers if q is not None and "error" not in q]
+        peer = max(ok, key=lambda q: q["particle_steps_per_s"]) if ok else peers[0]
+        entry: dict[str, object] = {"contactopt": row, "contactopt_all": [r["particle_steps_per_s"] for r in rows],
+                                    "lammps_all": [q["particle_steps_per_s"] for q in ok]}
         line = f"{name:9s} N={row['n']:6d}  contactopt {row['particle_steps_per_s']:.3g} particle-steps/s  (z={row['z']:.2f})"
         if peer is None:
             entry["lammps"] = "absent"
@@ -379,7 +387,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--large", action="store_true", help="add N = 64000 and 128000 to the scaling sweep")
     ap.add_argument("--steps", type=int, default=2000, help="timed steps at N = 4000 (fewer at larger N)")
     ap.add_argument("--no-lammps", action="store_true", help="do not run LAMMPS even if it is installed")
-    ap.add_argument("--repeats", type=int, default=2, help="protocol cases: alternations of the two engines")
+    ap.add_argument("--repeats", type=int, default=3, help="alternations of the two engines (best of each kept)")
     ap.add_argument("--protocols", default="isotropic,biaxial", help="protocol cases: which protocols")
     ap.add_argument("--laws", default="friction,frictionless,hertz",
                     help="protocol cases: friction, frictionless (linear), hertz (isotropic only)")
