@@ -34,3 +34,15 @@ def test_cell_list_equals_kdtree(dim, periodic, cells):
     assert a.pairs.shape[0] > n  # many pairs, across the periodic faces too
     assert np.array_equal(a.pairs, b.pairs)
     assert np.array_equal(a.x, b.x)
+
+
+def test_sparse_packing_gets_few_cells():
+    # two small clusters 1e4 reaches apart in a walled 3D box: the cell grid is capped, the list still exact
+    rng = np.random.default_rng(3)
+    x = np.vstack([rng.uniform(0.0, 6.0, (30, 3)), rng.uniform(0.0, 6.0, (30, 3)) + 2.5e4])
+    radii = rng.uniform(0.5, 1.0, 60)
+    st = new_state(x, radii, law_pp=ContactLaw("linear", 1e3, 0.5, 0.3), skin=0.3, dt=1e-4, kernel="numba")
+    b = copy.deepcopy(st)
+    b.kernel = "numpy"
+    rebuild(b)
+    assert st.pairs.shape[0] > 20 and np.array_equal(st.pairs, b.pairs)

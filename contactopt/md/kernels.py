@@ -605,7 +605,7 @@ def _cell_pairs_loop(x: NDArray[np.float64], radius: NDArray[np.float64], skin: 
 
     Cells of side at least ``2 R_max + skin`` (periodic directions: the box
     divided into whole cells, positions already wrapped into it; the others:
-    the particles' extent); every particle is tested against the particles of
+    the particles' extent; at most about 8 cells per particle); every particle is tested against the particles of
     its own and the adjacent cells (each cell once, also when the periodic
     images of two adjacent cells coincide). Returns the flat keys
     ``i n + j`` (unsorted) in an array of size ``cap`` and their count, or
@@ -625,7 +625,13 @@ def _cell_pairs_loop(x: NDArray[np.float64], radius: NDArray[np.float64], skin: 
             org[a] = mn
             ext = np.max(x[:, a]) - mn
         nc[a] = max(1, int(ext / reach))
-        side[a] = ext / nc[a] if ext > 0.0 else 1.0
+        side[a] = ext
+    # a sparse packing (particles far apart) gets fewer, larger cells: at most about 8 per particle
+    while nc[0] * nc[1] * nc[2] > 8 * n + 64:
+        for a in range(d):
+            nc[a] = max(1, nc[a] // 2)
+    for a in range(d):
+        side[a] = side[a] / nc[a] if side[a] > 0.0 else 1.0
     n_cells = nc[0] * nc[1] * nc[2]
     cell = np.empty(n, dtype=np.int64)
     for i in range(n):
