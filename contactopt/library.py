@@ -24,6 +24,7 @@ from .network import ContactNetwork, PeriodicCell
 
 __all__ = [
     "fig8_network",
+    "fcc_network",
     "random_network",
     "disk_in_corner",
     "disk_four_walls",
@@ -121,6 +122,104 @@ def fig8_network(
                                              density=density, force_per_disk=force_per_disk),
             "n_removed": int(removed.size)}
     return ContactNetwork(pos, rad, pairs[keep], density=density, boundaries=walls, meta=meta)
+
+
+def fcc_network(
+    nx: int = 20,
+    ny: int = 20,
+    nz: int = 20,
+    removal: float = FIG8_DEFAULTS["removal"],
+    seed: int = 0,
+    radius: float = FIG8_DEFAULTS["radius"],
+    density: float = FIG8_DEFAULTS["density"],
+    force_per_sphere: float = FIG8_DEFAULTS["force_per_disk"],
+    mu: float = 0.0,
+) -> ContactNetwork:
+    """The 3D analogue of :func:`fig8_network`: equal spheres on a face-centred cubic lattice in a box.
+
+    ``nz`` close-packed (triangular) layers parallel to the loaded lid, each of
+    ``ny`` rows of ``nx`` spheres of radius R, stacked ABC. In layer ``k`` the
+    sphere ``(i, j)`` sits at
+
+        x = R + 2 R i + R ((j + k mod 3) mod 2),
+        y = R + sqrt(3) R j + (k mod 3) R / sqrt(3),
+        z = R + 2 sqrt(2/3) R k,
+
+    so that every layer lies in the hollows of the one below (an ABC stacking
+    of triangular layers is the FCC lattice, {111} planes horizontal).
+    Touching neighbours (centre distance 2R) are in contact: 6 in the same
+    layer and 3 in each adjacent layer, coordination 12 in the bulk. A
+    fraction ``removal`` of the particle--particle contacts is removed at
+    random ("substitutional disorder": a removed contact carries zero force).
+
+    Walls: a fixed floor under layer 0; fixed side walls at ``x = 0``, ``x =
+    (2 nx + 1) R`` (every row touches one of them, as in Fig. 8) and ``y = 0``,
+    ``y = max(y) + R`` (the layers whose rows come closest touch them); a lid
+    on the top layer, fixed horizontally and loaded vertically with ``-nx ny
+    force_per_sphere``. No gravity. The full lattice has ``nx ny nz``
+    spheres and about ``6 nx ny nz`` particle--particle contacts
+    (``meta["n_pp_full"]`` gives the exact count; ``meta["n_removed"]`` how
+    many were removed); 10^6 contacts are about 185 000 spheres (e.g. 60 x 60 x 52).
+
+    Parameters
+    ----------
+    nx, ny, nz : int
+        Spheres per row, rows per layer and number of layers (each >= 2).
+    removal : float
+        Fraction of particle--particle contacts removed, in [0, 1).
+    seed : int
+        Seed of the removal.
+    radius, density : float
+        Sphere radius (m) and density (kg/m^3).
+    force_per_sphere : float
+        Lid load per sphere of the top layer (N).
+    mu : float
+        Friction coefficient of every contact (0: frictionless; a positive
+        value makes :func:`~contactopt.solve_static` use Coulomb cones).
+
+    Returns
+    -------
+    ContactNetwork
+        3D network; ``meta["protocol"]`` records the arguments.
+    """
+    if min(nx, ny, nz) < 2:
+        raise NetworkError(f"fcc_network: need nx, ny, nz >= 2, got nx={nx}, ny={ny}, nz={nz}")
+    if not 0 <= removal < 1:
+        raise NetworkError(f"fcc_network: removal must be in [0, 1), got {removal}")
+    if not mu >= 0:
+        raise NetworkError(f"fcc_network: mu must be >= 0, got {mu}")
+    R = radius
+    n = nx * ny * nz
+    k, rest = np.divmod(np.arange(n), nx * ny)
+    j, i = np.divmod(rest, nx)
+    s = k % 3
+    pos = np.column_stack([
+        R + 2 * R * i + R * ((j + s) % 2),
+        R + np.sqrt(3.0) * R * j + s * R / np.sqrt(3.0),
+        R + 2 * np.sqrt(2.0 / 3.0) * R * k,
+    ])
+    hi = pos.max(axis=0) + R
+    load = nx * ny * force_per_sphere
+    walls = [
+        Wall([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], name="bottom"),
+        Wall([0.0, 0.0, hi[2]], [0.0, 0.0, -1.0], dofs=("fixed", "fixed", "loaded"), load=[0.0, 0.0, -load],
+             mass=density * 4.0 / 3.0 * np.pi * R**3 * nx * ny, name="top"),
+        Wall([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], name="left"),
+        Wall([(2 * nx + 1) * R, 0.0, 0.0], [-1.0, 0.0, 0.0], name="right"),
+        Wall([0.0, 0.0, 0.0], [0.0, 1.0, 0.0], name="front"),
+        Wall([0.0, hi[1], 0.0], [0.0, -1.0, 0.0], name="back"),
+    ]
+    rad = np.full(n, R)
+    pairs, _ = detect_pairs(pos, rad, walls, tol=1e-9 * R)
+    pp = np.flatnonzero(pairs[:, 0] < n)
+    rng = np.random.default_rng(seed)
+    removed = rng.choice(pp, size=int(round(removal * pp.size)), replace=False)
+    keep = np.ones(pairs.shape[0], dtype=bool)
+    keep[removed] = False
+    meta = {"name": "fcc", "protocol": dict(nx=nx, ny=ny, nz=nz, removal=removal, seed=seed, radius=R,
+                                            density=density, force_per_sphere=force_per_sphere, mu=mu),
+            "n_pp_full": int(pp.size), "n_removed": int(removed.size)}
+    return ContactNetwork(pos, rad, pairs[keep], density=density, boundaries=walls, mu=mu, meta=meta)
 
 
 def random_network(

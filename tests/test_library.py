@@ -11,10 +11,11 @@ from contactopt.library import (
     FIG8_DEFAULTS,
     TEXTBOOK_CASES,
     disk_on_slope,
+    fcc_network,
     fig8_network,
     random_network,
 )
-from contactopt.testing import cases
+from contactopt.testing import assert_admissible, cases
 
 # ------------------------------------------------------------------ Fig. 8
 
@@ -84,6 +85,110 @@ def test_fig8_errors():
         fig8_network(nx=1, ny=5)
     with pytest.raises(NetworkError, match=r"fig8_network: removal must be in \[0, 1\), got 1.0"):
         fig8_network(nx=3, ny=3, removal=1.0)
+
+
+
+# ------------------------------------------------------------------ FCC (3D Fig. 8)
+
+
+def fcc_layer_index(net, nx: int, ny: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(i, j, k) lattice indices of every sphere, from the documented numbering (layer, row, column)."""
+    k, rest = np.divmod(np.arange(net.n_particles), nx * ny)
+    j, i = np.divmod(rest, nx)
+    return i, j, k
+
+
+@pytest.mark.parametrize("nx,ny,nz", [(4, 3, 3), (5, 4, 6)])
+def test_fcc_full_lattice_counts_and_bulk_coordination(nx, ny, nz):
+    net = fcc_network(nx, ny, nz, removal=0.0)
+    n = nx * ny * nz
+    assert net.n_particles == n and net.dim == 3
+    R = net.radii[0]
+    # particle-particle contacts: every pair at centre distance 2R, counted by brute force
+    d = np.linalg.norm(net.positions[:, None, :] - net.positions[None, :, :], axis=-1)
+    touching = np.abs(d - 2 * R) < 1e-9 * R
+    n_pp = int(np.triu(touching, 1).sum())
+    pp = ~net.is_wall_contact
+    assert int(pp.sum()) == n_pp == net.meta["n_pp_full"]
+    assert np.all(d[~np.eye(n, dtype=bool)] > 2 * R * (1 - 1e-9))  # no overlaps
+    np.testing.assert_allclose(net.gaps, 0.0, atol=1e-12 * R)
+    # coordination 12 exactly for the bulk spheres, fewer elsewhere
+    z = np.bincount(net.pairs[pp].ravel(), minlength=n)
+    i, j, k = fcc_layer_index(net, nx, ny)
+    bulk = (i > 0) & (i < nx - 1) & (j > 0) & (j < ny - 1) & (k > 0) & (k < nz - 1)
+    assert bulk.any()
+    assert np.all(z[bulk] == 12) and np.all(z[~bulk] < 12)
+    # 6 neighbours in the own layer and 3 in each adjacent one, for a bulk sphere
+    b = int(np.flatnonzero(bulk)[0])
+    nb = np.concatenate([net.pairs[pp][net.pairs[pp][:, 0] == b, 1], net.pairs[pp][net.pairs[pp][:, 1] == b, 0]])
+    assert sorted(np.bincount(k[nb] - k[b] + 1, minlength=3).tolist()) == [3, 3, 6]
+
+
+def test_fcc_walls_and_load():
+    nx, ny, nz = 5, 4, 4
+    net = fcc_network(nx, ny, nz, removal=0.1, force_per_sphere=2.0)
+    n = net.n_particles
+    i, j, k = fcc_layer_index(net, nx, ny)
+    wall = net.is_wall_contact
+    names = np.array([net.boundaries[b - n].name for b in net.pairs[wall, 0]])
+    touched = net.pairs[wall, 1]
+    # floor and lid: the whole bottom and top layer
+    assert sorted(touched[names == "bottom"].tolist()) == np.flatnonzero(k == 0).tolist()
+    assert sorted(touched[names == "top"].tolist()) == np.flatnonzero(k == nz - 1).tolist()
+    # x walls: every row touches exactly one of them
+    rows = k * ny + j
+    lr = np.isin(names, ["left", "right"])
+    assert sorted(rows[touched[lr]].tolist()) == list(range(ny * nz))
+    # y walls: the first row of the A layers, the last row of the C layers
+    assert sorted(touched[names == "front"].tolist()) == np.flatnonzero((j == 0) & (k % 3 == 0)).tolist()
+    assert sorted(touched[names == "back"].tolist()) == np.flatnonzero((j == ny - 1) & (k % 3 == 2)).tolist()
+    # the lid: fixed horizontally, loaded vertically by the total force; nothing else is loaded
+    top = [bd for bd in net.boundaries if bd.name == "top"][0]
+    assert top.dofs == ("fixed", "fixed", "loaded")
+    dofs = dof_map(net)
+    assert np.flatnonzero(dofs.body >= n).size == 1
+    assert load_vector(net).sum() == pytest.approx(-2.0 * nx * ny)
+    assert np.all(net.loads == 0)
+
+
+@pytest.mark.parametrize("removal", [0.1, 0.3])
+def test_fcc_removal_and_seeds(removal):
+    full = fcc_network(5, 4, 4, removal=0.0)
+    a = fcc_network(5, 4, 4, removal=removal, seed=1)
+    b = fcc_network(5, 4, 4, removal=removal, seed=1)
+    c = fcc_network(5, 4, 4, removal=removal, seed=2)
+    n_pp = full.meta["n_pp_full"]
+    assert a.meta["n_removed"] == round(removal * n_pp)
+    assert int((~a.is_wall_contact).sum()) == n_pp - a.meta["n_removed"]
+    assert a.n_contacts == full.n_contacts - a.meta["n_removed"]
+    np.testing.assert_array_equal(a.pairs, b.pairs)
+    assert a.n_contacts == c.n_contacts and not np.array_equal(a.pairs, c.pairs)
+    full_set = set(map(tuple, full.pairs.tolist()))
+    kept = set(map(tuple, a.pairs.tolist()))
+    assert kept <= full_set and all(p[0] < a.n_particles for p in full_set - kept)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_fcc_solves_static_admissibly(mu):
+    from contactopt import solve_static
+
+    net = fcc_network(5, 4, 5, removal=0.1, seed=4, mu=mu)
+    res = solve_static(net, method="clarabel", tol=1e-8)
+    assert res.status.value == "solved"
+    assert res.friction is (mu > 0)
+    assert_admissible(net, res.r, tol=1e-6)
+    if mu == 0:  # frictionless side walls push horizontally only: the floor carries the lid's load
+        floor = net.pairs[:, 0] == net.n_particles + [bd.name for bd in net.boundaries].index("bottom")
+        assert res.r[floor, 0].sum() == pytest.approx(5 * 4 * 1.0, rel=1e-6)
+
+
+def test_fcc_errors():
+    with pytest.raises(NetworkError, match=r"fcc_network: need nx, ny, nz >= 2, got nx=3, ny=1, nz=3"):
+        fcc_network(3, 1, 3)
+    with pytest.raises(NetworkError, match=r"fcc_network: removal must be in \[0, 1\), got -0.1"):
+        fcc_network(3, 3, 3, removal=-0.1)
+    with pytest.raises(NetworkError, match=r"fcc_network: mu must be >= 0, got -1"):
+        fcc_network(3, 3, 3, mu=-1)
 
 
 # --------------------------------------------------------- random networks
