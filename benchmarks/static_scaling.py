@@ -180,7 +180,7 @@ def probe(network: str, dims: tuple[int, ...], mu: float, solve: str) -> dict[st
 
     ``solve``: ``"none"`` (Clarabel's setup only: equilibration, KKT
     assembly, ordering and symbolic LDL factorisation, which gives nnz(L)),
-    or a Clarabel direct solver (``"qdldl"``, ``"faer"``) for a full solve
+    ``"skip"`` (no Clarabel at all), or a Clarabel direct solver (``"qdldl"``, ``"faer"``) for a full solve
     whose timers Clarabel prints to stdout (:func:`run_probe` reads them; the
     numeric factorisations are "kkt update").
     """
@@ -203,6 +203,8 @@ def probe(network: str, dims: tuple[int, ...], mu: float, solve: str) -> dict[st
     t0 = time.perf_counter()
     rec["check_value"] = problem.equilibrium_residual(r) + problem.cone_violation(r)
     rec.update(check_time=time.perf_counter() - t0, rss_check_mib=_peak_mib())
+    if solve == "skip":
+        return {**rec, "rss_peak_mib": _peak_mib(), "loadavg_1min": os.getloadavg()[0]}
     P, q, A, b, cones, _ = _assemble(problem, "nnls", {})
     st = _settings(1e-6, None, {})
     st.direct_solve_method = "qdldl" if solve == "none" else solve
@@ -240,11 +242,44 @@ def run_probe(network: str, dims: tuple[int, ...], mu: float, solve: str, budget
     return rec
 
 
+def profile_fits(recs: list[dict[str, Any]]) -> dict[str, dict[str, float | None]]:
+    """Growth exponents from 1e4 contacts of the profile's build, assembly and check times, nnz(L), and the
+    memory of build, assembly and check (peak RSS before Clarabel minus the interpreter's at start)."""
+    fits = {}
+    for network, fr in dict.fromkeys((r["network"], r["friction"]) for r in recs if r.get("kind") == "setup"):
+        pts = [r for r in recs if r.get("kind") == "setup" and (r["network"], r["friction"]) == (network, fr)
+               and "build_time" in r and r["n_contacts"] >= 1e4]
+        for r in pts:
+            r["rss_own_mib"] = r["rss_check_mib"] - r["rss_start_mib"]
+        fits[f"{network}_{fr}"] = {
+            key: fit_exponent([(r["n_contacts"], r[col]) for r in pts if col in r])
+            for key, col in (("p_nnzL", "nnzL"), ("p_assembly", "assembly_time"), ("p_check", "check_time"),
+                             ("p_build", "build_time"), ("p_rss", "rss_own_mib"))}
+    return fits
+
+
 def profile(args: argparse.Namespace, networks: list[str], sizes: list[float]) -> int:
-    """``--profile``: fill-in and linear-cost checks over all sizes, and Clarabel's timers at ``--profile-solve``."""
+    """``--profile``: fill-in and linear-cost checks over all sizes, and Clarabel's timers at ``--profile-solve``.
+
+    Merged into ``--out``: its records replace those of an earlier profile with the same network, friction,
+    dimensions and LDL solver, and keep the others.
+    """
     path = Path(args.out)
     data = json.loads(path.read_text()) if path.exists() else {}
+    old = data.get("profile", {}).get("records", [])
     recs: list[dict[str, Any]] = []
+
+    def key(r: dict[str, Any]) -> tuple[Any, ...]:
+        return r.get("kind"), r.get("network"), r.get("friction"), tuple(r.get("dims", ())), r.get("ldl")
+
+    def save() -> None:
+        """Write the profile into --out; records of an earlier profile that this one did not redo are kept."""
+        new = {key(r) for r in recs}
+        kept = [r for r in old if key(r) not in new]
+        data["profile"] = {"created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "records": kept + recs,
+                           "exponents": profile_fits(kept + recs), "setup_mem_gib": args.setup_mem}
+        write_atomic(path, data)
+
     print(f"{'net':5s} {'fric':5s} {'contacts':>8s} {'build s':>8s} {'asm s':>7s} {'check s':>8s} {'setup s':>8s} "
           f"{'nnzA':>9s} {'nnzL':>10s} {'L/A':>5s} {'RSS MiB':>8s} {'load':>5s}", flush=True)
     for network in networks:
@@ -253,12 +288,29 @@ def profile(args: argparse.Namespace, networks: list[str], sizes: list[float]) -
                 if mu > 0 and size > (args.max_contacts_friction or args.max_contacts):
                     break
                 dims = shape(network, size)
-                r = run_probe(network, dims, mu, "none", args.budget)
-                r.update(kind="setup", network=network, friction="on" if mu > 0 else "off", dims=list(dims))
+                fr = "on" if mu > 0 else "off"
+                # the LDL factor of the next size, extrapolated on log-log from the last two (16 bytes an entry)
+                done = [r for r in recs if (r["network"], r["friction"]) == (network, fr) and "nnzL" in r][-2:]
+                guess = None
+                if len(done) == 2:
+                    p = fit_exponent([(r["n_contacts"], r["nnzL"]) for r in done]) or 1.0
+                    guess = done[1]["nnzL"] * (size / done[1]["target_contacts"]) ** p
+                big = guess is not None and 16 * guess > args.setup_mem * 2**30
+                r = run_probe(network, dims, mu, "skip" if big else "none", args.budget)
+                r.update(kind="setup", network=network, friction=fr, dims=list(dims), target_contacts=size)
+                if big:
+                    r["setup_skipped"] = (f"predicted nnz(L) {guess:.2e} ({16 * guess / 2**30:.1f} GiB) "
+                                          f"> --setup-mem {args.setup_mem:g} GiB")
                 recs.append(r)
-                if "nnzL" not in r:
-                    print(f"{network:5s} {r['friction']:5s} {dims}: {r.get('status')} {r.get('message')}", flush=True)
+                save()
+                if "build_time" not in r:
+                    print(f"{network:5s} {fr:5s} {dims}: {r.get('status')} {r.get('message')}", flush=True)
                     break
+                if big:
+                    print(f"{network:5s} {fr:5s} {r['n_contacts']:8d} {r['build_time']:8.2f} "
+                          f"{r['assembly_time']:7.2f} {r['check_time']:8.3f}  Clarabel setup skipped: "
+                          f"{r['setup_skipped']}; RSS {r['rss_peak_mib']:.0f} MiB", flush=True)
+                    continue
                 print(f"{network:5s} {r['friction']:5s} {r['n_contacts']:8d} {r['build_time']:8.2f} "
                       f"{r['assembly_time']:7.2f} {r['check_time']:8.3f} {r['setup_time']:8.2f} {r['nnzA']:9d} "
                       f"{r['nnzL']:10d} {r['nnzL'] / r['nnzA']:5.1f} {r['rss_peak_mib']:8.0f} "
@@ -267,29 +319,19 @@ def profile(args: argparse.Namespace, networks: list[str], sizes: list[float]) -
         dims = shape(network, args.profile_solve)
         for method in ("qdldl", "faer"):
             r = run_probe(network, dims, 0.0, method, args.budget)
-            r.update(kind="solve", network=network, friction="off", dims=list(dims))
+            r.update(kind="solve", network=network, friction="off", dims=list(dims), ldl=method)
             recs.append(r)
+            save()
             tm = r.get("timers", {})
             print(f"{network} {dims} clarabel/{method}: solve {_fmt(r.get('solve_time'))} s, "
                   f"{r.get('iterations')} it, kkt update (factorisations) {_fmt(tm.get('kkt update'))} s, "
                   f"kkt solve {_fmt(tm.get('kkt solve'))} s, setup {_fmt(r.get('setup_time'))} s, "
                   f"nnzL {r.get('nnzL')}, residual {_fmt(r.get('residual'), '.1e')}, "
                   f"load {_fmt(r.get('loadavg_1min'), '.1f')}", flush=True)
-    fits = {}
-    for network in networks:
-        for fr in ("off", "on"):
-            pts = [r for r in recs if r.get("kind") == "setup" and r["network"] == network and r["friction"] == fr
-                   and "nnzL" in r]
-            if len(pts) > 1:
-                fits[f"{network}_{fr}"] = {
-                    key: fit_exponent([(r["n_contacts"], r[col]) for r in pts if r["n_contacts"] >= 1e4])
-                    for key, col in (("p_nnzL", "nnzL"), ("p_assembly", "assembly_time"), ("p_check", "check_time"),
-                                     ("p_build", "build_time"), ("p_rss", "rss_peak_mib"))}
-                print(f"{network:5s} {fr:5s} exponents from 1e4: " +
-                      ", ".join(f"{k} {_fmt(v, '.2f')}" for k, v in fits[f"{network}_{fr}"].items()), flush=True)
-    data["profile"] = {"created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()), "records": recs,
-                       "exponents": fits, "solve_size": args.profile_solve}
-    write_atomic(path, data)
+    for name, fit in profile_fits(recs).items():
+        print(f"{name:10s} exponents from 1e4: " + ", ".join(f"{k} {_fmt(v, '.2f')}" for k, v in fit.items()),
+              flush=True)
+    save()
     print(f"\nwrote profile to {args.out}")
     return 0
 
@@ -365,6 +407,8 @@ def markdown(data: dict[str, Any]) -> str:
                 cells.append("")
             elif r.get("reached"):
                 cells.append(f"{r['time']:.3g} s / {r['iterations']} it")
+            elif r.get("status") == "over budget":
+                cells.append(f"over budget ({r['time']:.0f} s / {r['iterations']} it)")
             else:
                 cells.append(str(r.get("status")))
         e = exps.get(key, {})
@@ -383,16 +427,30 @@ def markdown(data: dict[str, Any]) -> str:
     prof = data.get("profile")
     if prof:
         out += ["", "| network | friction | contacts | build (s) | assembly (s) | check (s) | Clarabel setup (s) "
-                "| nnz(KKT) | nnz(L) | peak RSS (MiB) | load |", "|" + "---|" * 11]
+                "| nnz(KKT) | nnz(L) | RSS before Clarabel (MiB) | peak RSS (MiB) | load |", "|" + "---|" * 12]
         for r in prof["records"]:
-            if r.get("kind") == "setup" and "nnzL" in r:
+            if r.get("kind") == "setup" and "setup_skipped" in r:
+                out.append(f"| {r['network']} | {r['friction']} | {r['n_contacts']} | {r['build_time']:.2f} "
+                           f"| {r['assembly_time']:.2f} | {r['check_time']:.3f} | skipped: {r['setup_skipped']} "
+                           f"| | | {r['rss_check_mib']:.0f} | {r['rss_peak_mib']:.0f} | {r['loadavg_1min']:.1f} |")
+            elif r.get("kind") == "setup" and "nnzL" in r:
                 out.append(f"| {r['network']} | {r['friction']} | {r['n_contacts']} | {r['build_time']:.2f} "
                            f"| {r['assembly_time']:.2f} | {r['check_time']:.3f} | {r['setup_time']:.2f} "
-                           f"| {r['nnzA']} | {r['nnzL']} | {r['rss_peak_mib']:.0f} | {r['loadavg_1min']:.1f} |")
+                           f"| {r['nnzA']} | {r['nnzL']} | {r['rss_check_mib']:.0f} | {r['rss_peak_mib']:.0f} "
+                           f"| {r['loadavg_1min']:.1f} |")
+        out += ["", "| network_friction | " + " | ".join(f"p {k[2:]}" for k in ("p_build", "p_assembly", "p_check",
+                                                                             "p_nnzL", "p_rss")) + " |",
+                "|" + "---|" * 6]
+        for key, fit in profile_fits(prof["records"]).items():
+            out.append(f"| {key} | " + " | ".join(_fmt(fit[k], ".2f") for k in ("p_build", "p_assembly", "p_check",
+                                                                            "p_nnzL", "p_rss")) + " |")
         out += ["", "| network | contacts | LDL | solve (s) | iterations | factorisations (s) | KKT solves (s) "
                 "| setup (s) | nnz(L) | load |", "|" + "---|" * 10]
         for r in prof["records"]:
-            if r.get("kind") == "solve" and "timers" in r:
+            if r.get("kind") == "solve" and "timers" not in r:
+                out.append(f"| {r['network']} | {r['dims']} | {r.get('ldl', '-')} | {r.get('status')}: "
+                           f"{r.get('message')} | | | | | | |")
+            elif r.get("kind") == "solve":
                 tm = r["timers"]
                 out.append(f"| {r['network']} | {r['n_contacts']} | {r['solver']} | {r['solve_time']:.3g} "
                            f"| {r['iterations']} | {_fmt(tm.get('kkt update'))} | {_fmt(tm.get('kkt solve'))} "
@@ -427,6 +485,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="instead of the sweep: build/assembly/check costs and Clarabel's nnz(L) at every size, "
                          "and Clarabel's timers (qdldl and faer) at --profile-solve contacts; added to --out")
     ap.add_argument("--profile-solve", type=float, default=1e5, help="size of the profiled Clarabel solves")
+    ap.add_argument("--setup-mem", type=float, default=8.0,
+                    help="--profile skips Clarabel's setup where the extrapolated LDL factor exceeds this (GiB)")
     ap.add_argument("--markdown", action="store_true", help="print the docs tables of --out and exit")
     ap.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
     ap.add_argument("--probe", nargs=4, help=argparse.SUPPRESS)
