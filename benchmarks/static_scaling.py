@@ -248,7 +248,7 @@ def profile_fits(recs: list[dict[str, Any]]) -> dict[str, dict[str, float | None
     fits = {}
     for network, fr in dict.fromkeys((r["network"], r["friction"]) for r in recs if r.get("kind") == "setup"):
         pts = [r for r in recs if r.get("kind") == "setup" and (r["network"], r["friction"]) == (network, fr)
-               and "build_time" in r and r["n_contacts"] >= 1e4]
+               and "build_time" in r and r.get("target_contacts", r["n_contacts"]) >= 1e4]
         for r in pts:
             r["rss_own_mib"] = r["rss_check_mib"] - r["rss_start_mib"]
         fits[f"{network}_{fr}"] = {
@@ -358,12 +358,12 @@ def exponents(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
         if not rows:
             continue
         pts = [(r["n_contacts"], r["time"]) for r in rows]
-        asm = [(r["n_contacts"], r["assembly_time"]) for r in rows]
-        its = [(r["n_contacts"], r["iterations"]) for r in rows if r["n_contacts"] >= 1e4 and r.get("iterations")]
+        big = [r for r in rows if r["target_contacts"] >= 1e4]  # the target sizes from 1e4 on
         out.append({"network": net, "friction": fr, "method": m, "sizes": [n for n, _ in pts],
-                    "p_all": fit_exponent(pts), "p_from_1e4": fit_exponent([q for q in pts if q[0] >= 1e4]),
-                    "p_iterations_from_1e4": fit_exponent(its),
-                    "p_assembly_from_1e4": fit_exponent([q for q in asm if q[0] >= 1e4]),
+                    "p_all": fit_exponent(pts), "p_from_1e4": fit_exponent([(r["n_contacts"], r["time"]) for r in big]),
+                    "p_iterations_from_1e4": fit_exponent([(r["n_contacts"], r["iterations"]) for r in big
+                                                           if r.get("iterations")]),
+                    "p_assembly_from_1e4": fit_exponent([(r["n_contacts"], r["assembly_time"]) for r in big]),
                     "ns_per_iteration_contact": [1e9 * r["time"] / (r["iterations"] * r["n_contacts"])
                                                  for r in rows if r.get("iterations")]})
     return out
@@ -389,14 +389,15 @@ def markdown(data: dict[str, Any]) -> str:
     """The docs tables of a results file: solve times by size, exponents, and the profile's costs."""
     recs = [r for r in data.get("records", []) if r.get("table") == "sweep" and "skipped" not in r]
     sizes = data.get("sizes", [])
-    t_ref = data.get("reference_time")
     refs = [r for r in data.get("records", []) if str(r.get("table", "")).startswith("reference")]
+    t_ref = data.get("reference_time") or next((r["time"] for r in refs if r.get("reached")), None)
     out = [f"Reference (Clarabel, `fig8_network(150, 100)`, {refs[0].get('n_contacts') if refs else '-'} contacts): "
            + ", ".join(f"{r['table'][10:]} {_fmt(r.get('time'))} s (load {_fmt(r.get('loadavg_1min'), '.1f')})"
-                       for r in refs) + f"; mean {_fmt(t_ref)} s.", ""]
-    head = "| network | friction | method | " + " | ".join(f"{s:.0e}" for s in sizes) + " | p (all) | p (>= 1e4) |"
+                       for r in refs) + f"; ratios to {_fmt(t_ref)} s.", ""]
+    head = ("| network | friction | method | " + " | ".join(f"{s:.0e}" for s in sizes)
+            + " | p (all) | p (>= 1e4) | p iterations (>= 1e4) | ns / (iteration contact) |")
     out += [head, "|" + "---|" * (head.count("|") - 1)]
-    exps = {(e["network"], e["friction"], e["method"]): e for e in data.get("exponents", [])}
+    exps = {(e["network"], e["friction"], e["method"]): e for e in exponents(data.get("records", []))}
     keys = list(dict.fromkeys((r["network"], r["friction"], r["method"]) for r in recs))
     for key in keys:
         cells = []
@@ -413,7 +414,9 @@ def markdown(data: dict[str, Any]) -> str:
                 cells.append(str(r.get("status")))
         e = exps.get(key, {})
         out.append(f"| {' | '.join(key)} | " + " | ".join(cells)
-                   + f" | {_fmt(e.get('p_all'), '.2f')} | {_fmt(e.get('p_from_1e4'), '.2f')} |")
+                   + f" | {_fmt(e.get('p_all'), '.2f')} | {_fmt(e.get('p_from_1e4'), '.2f')} "
+                   f"| {_fmt(e.get('p_iterations_from_1e4'), '.2f')} "
+                   f"| {', '.join(f'{v:.0f}' for v in e.get('ns_per_iteration_contact', [])[-3:])} |")
     big = [r for r in recs if r.get("reached")]
     out += ["", "| network | friction | method | contacts | time (s) | / reference | iterations | residual "
             "| assembly (s) | peak RSS (MiB) | load |", "|" + "---|" * 11]
