@@ -125,6 +125,7 @@ from numpy.typing import ArrayLike, NDArray
 from .contact import ContactProblem, solve_contact
 from .contact.solve import METHODS as CONTACT_METHODS
 from .errors import ContactoptError, NetworkError, OptionError
+from .io._files import atomic_write, strict_json
 from .network import ContactNetwork
 from .static import StaticProblem, solve_static
 from .static.result import StaticResult, Status
@@ -613,7 +614,7 @@ class SuiteRun:
             prof[kind] = {"tau": tau.tolist(), "rho": {k: v.tolist() for k, v in rho.items()}}
         caps = {kind: {lab.split("/")[0]: _cap(lab.split("/")[0], kind, self.max_iter) for lab in method_labels(kind)}
                 for kind in MAX_ITER}
-        return _finite({"suite": self.items, "tol": self.tol, "max_iter": caps, "complete": self.complete,
+        return strict_json({"suite": self.items, "tol": self.tol, "max_iter": caps, "complete": self.complete,
                         "problems": [{k: v for k, v in p.items() if k != "done"} for p in self.problems],
                         "rows": self.rows, "summary": self.summary(), "profile": prof})
 
@@ -819,7 +820,6 @@ def write_outputs(run: SuiteRun, out: str | Path) -> list[Path]:
     ``residual_KIND.png``) in the folder ``out``; returns the paths written."""
     import json
 
-    from .io._files import atomic_write
 
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -830,14 +830,3 @@ def write_outputs(run: SuiteRun, out: str | Path) -> list[Path]:
     atomic_write(folder / "compare.md", lambda fh: fh.write(md))
     atomic_write(folder / "compare.json", lambda fh: json.dump(data, fh, indent=1))
     return [folder / "compare.md", folder / "compare.json"] + files
-
-
-def _finite(obj: Any) -> Any:
-    """``obj`` with non-finite floats as None (strict JSON)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    return obj

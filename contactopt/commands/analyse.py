@@ -111,6 +111,7 @@ from ..distribution import (
     weak_strong,
 )
 from ..errors import NetworkError
+from ..io._files import strict_json
 from ..network import ContactNetwork
 from ..stress import fabric_split, pressure_from_mean_force, shear_contribution, stress_state
 from ..structure import FORCE_FLOOR, coordination, force_carrying, geometric_contacts
@@ -256,23 +257,6 @@ def _fit_kwargs(d: dict[str, Any]) -> dict[str, Any]:
     kw["ci"] = {k: tuple(v) for k, v in kw["ci"].items()}
     kw["fit_range"] = tuple(kw["fit_range"])
     return kw
-
-
-def _clean(obj: Any) -> Any:
-    """JSON-safe copy: numpy scalars to Python, NaN/inf to None."""
-    if isinstance(obj, dict):
-        return {str(k): _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _clean(obj.tolist())
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(float(obj)) else None
-    return obj
 
 
 def _pm(fit: dict[str, Any], key: str) -> str:
@@ -424,7 +408,7 @@ def run(args: argparse.Namespace) -> int:
         rep["figures"].append(str(cp.save_figure(cp.plot_backbone(bb), Path(args.figures) /
                                                  f"backbone.{args.figure_format}")))
     if args.json:
-        json.dump(_clean(rep), sys.stdout, indent=1, allow_nan=False)
+        json.dump(strict_json(rep), sys.stdout, indent=1, allow_nan=False)
         sys.stdout.write("\n")
     else:
         print(name)

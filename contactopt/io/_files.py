@@ -118,6 +118,28 @@ def encode_json(obj: Any) -> Any:
                       "metadata must be made of dicts, lists, strings, numbers, bools and None")
 
 
+def strict_json(obj: Any) -> Any:
+    """A copy of ``obj`` for strict JSON: numpy arrays and scalars to Python, NaN and inf to None.
+
+    For reports read by people and other programs (``contactopt analyse --json``, ``report.json``,
+    ``compare.json``), where a non-finite value means "not measured"; :func:`encode_json` is the
+    lossless variant for contactopt's own files.
+    """
+    if isinstance(obj, dict):
+        return {str(k): strict_json(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [strict_json(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return strict_json(obj.tolist())
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(float(obj)) else None
+    return obj
+
+
 def decode_json(obj: Any) -> Any:
     """Inverse of :func:`encode_json` (tagged non-finite floats back to floats)."""
     if isinstance(obj, dict):

@@ -88,9 +88,9 @@ def reproduce(
     report = Report(size=size if isinstance(size, str) else "custom", seed=int(seed), sizes=asdict(sizes))
     t_all = time.perf_counter()
     keys = list(dict.fromkeys(k for name in names for k in FIGURE_RUNS[name]))
-    n_workers = len(os.sched_getaffinity(0)) if workers is None and hasattr(os, "sched_getaffinity") else (
-        workers or os.cpu_count() or 1)
-    runs.prefetch([ctx.spec(k) for k in keys], min(n_workers, len(keys)))
+    if workers is None:
+        workers = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    runs.prefetch([ctx.spec(k) for k in keys], min(workers, len(keys)))
     for name in names:
         log(f"{name}: start")
         t0 = time.perf_counter()

@@ -44,6 +44,7 @@ from ..distribution import (
     fit_power_law,
     fit_two_branch,
     force_sample,
+    normalised,
     two_branch_pressure_share,
     two_branch_weak_moment,
     weak_strong,
@@ -153,7 +154,7 @@ def distribution_rows(x: Any, system: str, paper_beta: str = "~1.4", static: boo
     tail = fit_exponential_tail(x)
     weak = fit_power_law(x)
     ws = weak_strong(x, 1.0, alpha=weak.params.get("alpha"), beta=tail.params.get("beta"))
-    n = int(np.asarray(x.x if hasattr(x, "x") else x).size)
+    n = normalised(x).size
     p_w = ws.weak_fraction
     rows = [
         Row("beta (exponential tail, N > <N>)", system, tail["beta"], _err(tail, "beta"), paper_beta,

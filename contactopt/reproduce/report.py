@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..io._files import atomic_write
+from ..io._files import atomic_write, strict_json
 
 __all__ = ["Row", "Section", "Report", "write_report"]
 
@@ -178,21 +178,11 @@ def markdown(report: Report) -> str:
     return "\n".join(lines)
 
 
-def _clean(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 def write_report(report: Report, out: str | Path) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.json`` (NaN and inf as null) into ``out``, atomically."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(_clean(report.as_dict()), indent=1, default=float) + "\n"
+    text = json.dumps(strict_json(report.as_dict()), indent=1, default=float) + "\n"
     j = atomic_write(out / "report.json", lambda fh: fh.write(text))
     m = atomic_write(out / "report.md", lambda fh: fh.write(markdown(report)))
     return m, j

@@ -190,7 +190,13 @@ class Runs:
         Interrupted
             On Ctrl-C: every worker writes its checkpoint first.
         """
-        todo = [s for s in specs if s.key not in self._done and not (self.resume and self._finished(s))]
+        todo = []
+        for s in specs:
+            run = self._finished(s) if self.resume and s.key not in self._done else None
+            if run is not None:  # read once, kept for get()
+                self._done[s.key] = run
+            elif s.key not in self._done:
+                todo.append(s)
         if workers <= 1 or len(todo) <= 1:
             return
         todo.sort(key=lambda s: (s.engine != "cd", -getattr(s.protocol, "n", 0)))
