@@ -333,18 +333,18 @@ class ContactNetwork:
         b[w] = (self.radii[jw] + self.gaps[w])[:, None] * self.normals[w]
         return b
 
-    def lever_arms(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def lever_arms(self, contacts: slice = slice(None)) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Branch vectors ``(l_i, l_j)`` from each body's centre to the contact
         point (docs/design.md section 2); ``l_i`` is zero for boundary bodies, which
-        do not rotate."""
-        j = self.pairs[:, 1]
-        l_j = self.points - self.positions[j]
+        do not rotate. ``contacts`` restricts them to a range of contacts (default all)."""
+        pairs, points = self.pairs[contacts], self.points[contacts]
+        l_j = points - self.positions[pairs[:, 1]]
         l_i = np.zeros_like(l_j)
-        pp = ~self.is_wall_contact
-        i = self.pairs[pp, 0]
-        l_i[pp] = self.points[pp] - self.positions[i]
-        # j is seen through its periodic image; its lever arm is relative to that image
-        l_j -= self._shift_vectors()
+        pp = pairs[:, 0] < self.n_particles
+        l_i[pp] = points[pp] - self.positions[pairs[pp, 0]]
+        if self.cell is not None:
+            # j is seen through its periodic image; its lever arm is relative to that image
+            l_j -= self.shifts[contacts] * self.cell.lengths
         return l_i, l_j
 
     def _shift_vectors(self) -> NDArray[np.float64]:
@@ -437,7 +437,10 @@ class ContactNetwork:
         # duplicates: same body pair and (periodic) same image of j
         ident = pr if shf is None else np.hstack([pr, shf])
         cand = np.flatnonzero(keep)
-        _, first, inv = np.unique(ident[cand], axis=0, return_index=True, return_inverse=True)
+        if shf is None:  # one integer per pair (lexicographic) so that numpy sorts a 1-D array
+            _, first, inv = np.unique(pr[cand, 0] * (n_p + n_b) + pr[cand, 1], return_index=True, return_inverse=True)
+        else:
+            _, first, inv = np.unique(ident[cand], axis=0, return_index=True, return_inverse=True)
         first_of = cand[first[np.ravel(inv)]]
         dups = cand[first_of != cand]
         if dups.size and not repair:
@@ -605,6 +608,8 @@ class ContactNetwork:
         """
         new = object.__new__(ContactNetwork)
         new.__dict__.update(self.__dict__)
+        if "cell" in changes:
+            new.__dict__.pop("_dof_maps", None)  # a stress-controlled cell adds strain DOFs
         new.meta = dict(changes.pop("meta", self.meta))
         new.repairs = []
         new._basis = None

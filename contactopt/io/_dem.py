@@ -66,7 +66,11 @@ def check_pairs(pairs: NDArray[np.int64], shifts: NDArray[np.int64] | None, sour
         raise FormatError(f"{source}: line {int(lines[k])}: contact joins body {int(pairs[k, 0])} to itself")
     key = np.sort(pairs, axis=1)
     rows = key if shifts is None else np.hstack([key, np.abs(shifts)])
-    _, first, counts = np.unique(rows, axis=0, return_index=True, return_counts=True)
+    if shifts is None:  # one integer per pair (lexicographic) so that numpy sorts a 1-D array
+        flat = key[:, 0] * (int(key.max(initial=0)) + 1) + key[:, 1]
+        _, first, counts = np.unique(flat, return_index=True, return_counts=True)
+    else:
+        _, first, counts = np.unique(rows, axis=0, return_index=True, return_counts=True)
     if np.any(counts > 1):
         dup = rows[first[counts > 1][0]]
         same = np.flatnonzero(np.all(rows == dup, axis=1))
@@ -153,25 +157,32 @@ def build_network(
     stress = None
     if free_cell is not None and np.any(free_cell.periodic):
         stress = stress_tensor(geo, r, volume="cell")
-    f_on_j = np.einsum("akl,ak->al", geo.basis, r)
     bnd = []
     for k, b in enumerate(geo.boundaries):
         if len(b.loaded_dofs):
-            b = _with_load(b, f_on_j[pr[:, 0] == n_p + k].sum(axis=0))
+            sel = pr[:, 0] == n_p + k
+            b = _with_load(b, np.einsum("akl,ak->al", geo.basis[sel], r[sel]).sum(axis=0))  # its forces on j
         bnd.append(b)
     info = dict(meta or {})
     info["source"] = source
+    loads = None if gravity is None else geo.masses[:, None] * np.asarray(gravity, dtype=float)[None, :]
     try:
-        net = ContactNetwork(
-            geo.positions, geo.radii, geo.pairs, masses=geo.masses, inertia=geo.inertia,
-            velocities=geo.velocities, spins=geo.spins, ids=geo.ids, boundaries=bnd, normals=geo.normals,
-            points=geo.points, gaps=geo.gaps, mu=geo.mu, forces=r, shifts=geo.shifts,
-            loads=None if gravity is None else geo.masses[:, None] * np.asarray(gravity, dtype=float)[None, :],
-            cell=None if free_cell is None else PeriodicCell(free_cell.lo, free_cell.hi, free_cell.periodic, stress),
-            meta=info,
-        )
+        full_cell = None if free_cell is None else PeriodicCell(free_cell.lo, free_cell.hi, free_cell.periodic, stress)
+        if np.all(np.isfinite(r)) and (loads is None or np.all(np.isfinite(loads))):
+            # geo holds the validated geometry; finite forces and loads keep every invariant, so the
+            # arrays are shared instead of copied and checked again (linear memory at 10^6 contacts)
+            extra = {} if loads is None else {"loads": loads}
+            net = geo._derived(boundaries=bnd, normals=geo.normals, forces=r, cell=full_cell, meta=info, **extra)
+        else:  # the constructor names the non-finite value
+            net = ContactNetwork(
+                geo.positions, geo.radii, geo.pairs, masses=geo.masses, inertia=geo.inertia,
+                velocities=geo.velocities, spins=geo.spins, ids=geo.ids, boundaries=bnd, normals=geo.normals,
+                points=geo.points, gaps=geo.gaps, mu=geo.mu, forces=r, shifts=geo.shifts, loads=loads,
+                cell=full_cell, meta=info,
+            )
     except NetworkError as exc:
         raise FormatError(f"{source}: the file does not describe a valid packing: {exc}") from exc
+    del geo, r, tan, pr  # copied or shared by net: free their frames and copies before the imbalance's
     imb = static_imbalance(net, friction=True)
     net.meta["static_imbalance"] = imb.as_dict()
     return net

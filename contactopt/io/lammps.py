@@ -377,6 +377,13 @@ def write_dump_header(fh: IO[Any], timestep: int, what: str, n: int, lo: NDArray
     fh.write(f"ITEM: {'ATOMS' if what == 'ATOMS' else 'ENTRIES'} {columns}\n")
 
 
+def _write_rows(fh: IO[Any], ints: NDArray[np.int64], floats: NDArray[np.float64], chunk: int = 1 << 16) -> None:
+    """Rows of integer columns then float columns, floats as ``repr`` (exact round trip), ``chunk`` rows at a time."""
+    for start in range(0, ints.shape[0], chunk):
+        rows = zip(ints[start:start + chunk].tolist(), floats[start:start + chunk].tolist())
+        fh.write("".join(" ".join(map(str, a)) + " " + " ".join(map(repr, b)) + "\n" for a, b in rows))
+
+
 def write_lammps(network: ContactNetwork, path: PathLike, timestep: int = 0) -> list[Path]:
     """Write ``particles.dump`` and ``contacts.dump`` into the folder ``path``.
 
@@ -408,9 +415,7 @@ def write_lammps(network: ContactNetwork, path: PathLike, timestep: int = 0) -> 
     def atoms(fh: IO[Any]) -> None:
         write_dump_header(fh, timestep, "ATOMS", network.n_particles, lo, hi, flags,
                           "id x y z radius mass vx vy vz omegax omegay omegaz")
-        for p in range(network.n_particles):
-            vals = [*x[p], network.radii[p], network.masses[p], *v[p], *w[p]]
-            fh.write(f"{int(ids[p])} " + " ".join(repr(float(c)) for c in vals) + "\n")
+        _write_rows(fh, ids[:, None], np.column_stack([x, network.radii, network.masses, v, w]))
 
     r = network.forces
     f_on_j = np.einsum("akl,ak->al", network.basis[:, 1:], r[:, 1:])
@@ -420,9 +425,6 @@ def write_lammps(network: ContactNetwork, path: PathLike, timestep: int = 0) -> 
     def contacts(fh: IO[Any]) -> None:
         write_dump_header(fh, timestep, "ENTRIES", network.n_contacts, lo, hi, flags,
                           "c_pr[1] c_pr[2] c_pl[1] c_pl[2] c_pl[3] c_pl[4] c_pl[5]")
-        for a in range(network.n_contacts):
-            i, j = network.pairs[a]
-            vals = [dist[a], r[a, 0], *p1[a]]
-            fh.write(f"{int(ids[i])} {int(ids[j])} " + " ".join(repr(float(c)) for c in vals) + "\n")
+        _write_rows(fh, ids[network.pairs], np.column_stack([dist, r[:, 0], p1]))
 
     return [atomic_write(folder / "particles.dump", atoms), atomic_write(folder / "contacts.dump", contacts)]
