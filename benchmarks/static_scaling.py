@@ -5,7 +5,9 @@ parallel to the lid, aspect 3:2) and its 3D analogue
 (``contactopt.library.fcc_network``, about cubic), both with 10 % of the
 particle--particle contacts removed; frictionless, and frictional (Coulomb,
 ``--mu``, default 0.3). Methods: ``clarabel``, ``transfer_accel``,
-``transfer`` and ``osqp`` (formulation ``"nnls"``), and ``highs`` (its
+``transfer`` and ``osqp`` (formulation ``"nnls"``), ``newton_amg`` (the
+``"min_norm"`` selection, a stricter problem than NNLS: one particular
+member of the admissible set, frictionless only) and ``highs`` (its
 feasibility LP) up to 10^4 contacts (``--cap`` sets any method's largest
 size); a method a backend declines
 (e.g. OSQP or HiGHS on 3D cones) is recorded as skipped with its reason.
@@ -58,8 +60,8 @@ from typing import Any
 
 RESULTS = Path(__file__).resolve().parent / "results" / "static_scaling.json"
 SIZES = (1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6)
-METHODS = ("clarabel", "transfer_accel", "transfer", "osqp", "highs")
-FORMULATION = {"highs": "feasibility"}
+METHODS = ("clarabel", "newton_amg", "transfer_accel", "transfer", "osqp", "highs")
+FORMULATION = {"highs": "feasibility", "newton_amg": "min_norm"}
 NETWORKS = ("fig8", "fcc")
 FIG8_CONTACTS_PER_DISK = 2.7
 FCC_CONTACTS_PER_SPHERE = 5.4

@@ -143,6 +143,7 @@ STATIC_PAIRS: tuple[tuple[str, str], ...] = (
     ("clarabel", "feasibility"),
     ("clarabel", "min_norm"),
     ("osqp", "min_norm"),
+    ("newton_amg", "min_norm"),
     ("cvxpy", "min_norm"),
 )
 """The static (method, formulation) pairs compared (also ``contactopt compare FILE``'s)."""

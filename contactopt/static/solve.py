@@ -21,7 +21,9 @@ Methods
 -------
 ``"transfer"`` (the paper's relaxation, projected Gauss--Seidel on NNLS),
 ``"transfer_accel"`` (its accelerated variant), ``"clarabel"``, ``"osqp"``,
-``"highs"`` (scipy's linprog), ``"cvxpy"`` and ``"scipy_nnls"``. Default:
+``"highs"`` (scipy's linprog), ``"cvxpy"``, ``"scipy_nnls"`` and
+``"newton_amg"`` (frictionless selections on particle-space multigrid: the
+method that scales to 10^6 contacts, docs/static.md "Scaling"). Default:
 ``clarabel`` for every formulation, by measurement
 (``benchmarks/static_defaults.py``, table in docs/static.md, "Default
 methods"): over the full Fig. 8 network and the seven DEM samples of
@@ -108,6 +110,7 @@ METHODS: dict[str, str] = {
     "highs": "contactopt.static.highs_",
     "cvxpy": "contactopt.static.cvxpy_",
     "scipy_nnls": "contactopt.static.nnls_",
+    "newton_amg": "contactopt.static.newton_amg",
 }
 """Method name -> backend module. A backend module defines ``OPTIONS`` (valid
 option keys with one-line descriptions), ``unsupported(problem, formulation,

@@ -1,0 +1,308 @@
+"""Multilevel backend: interior point, then semismooth Newton, on particle-space AMG (frictionless).
+
+The selections are strictly convex quadratic programs over the normal forces
+(scaled units; ``w`` the weights, ``rho`` the reference):
+
+.. math::  \\min_{r \\ge 0} \\tfrac12 \\sum_a w_a (r_a - \\rho_a)^2
+           \\quad \\text{subject to} \\quad H r + F = 0,
+
+``min_norm`` (``w = 1``, ``rho = 0``; also ``feasibility``, solved as
+``min_norm`` and recorded in ``info["objective_used"]``), ``nearest``
+(``w = 1``, ``rho = r_ref``) and ``min_compliance`` (``w = C``). Every
+linear system below lives on the DOFs, not on the contacts: a weighted
+graph Laplacian ``A = H diag(D) H^T`` of the packing (``D > 0``), which
+smoothed-aggregation algebraic multigrid (PyAMG, with the rigid
+translations as near-null space) preconditions for conjugate gradients
+with a number of iterations nearly independent of the size. Nothing is
+factorised, so memory and time per iteration stay linear in the contacts.
+
+Phase 1: primal--dual interior point (Mehrotra predictor--corrector).
+    With the multiplier ``x`` of equilibrium and ``s >= 0`` of ``r >= 0``,
+    ``w (r - rho) - H^T x - s = 0``, ``H r + F = 0``, ``r s = sigma mu``.
+    Eliminating ``dr`` and ``ds`` leaves ``H D H^T dx = -r_p + H D (r_d +
+    r_c / r)`` with ``D = r / (w r + s)`` in ``(0, 1/w)``. Run until the
+    complementarity ``mu = r.s / n`` falls below ``switch`` times the mean
+    force: the path's first iterations are cheap for CG, its last ones (``D``
+    near 0 or ``1/w``) are not.
+Phase 2: semismooth Newton on the dual.
+    ``r(x) = max(rho + H^T x / w, 0)`` minimises the Lagrangian, and the dual
+    function ``Phi(x) = sum_a [a_a r_a - w_a/2 (r_a - rho_a)^2] + F.x`` (``a =
+    H^T x``) is convex, C^1 and piecewise quadratic with ``grad Phi = H r(x) +
+    F``, the equilibrium residual: its minimiser is the selection. Newton
+    steps ``H diag(J / w) H^T dx = -grad Phi`` (``J`` the contacts in
+    compression), Armijo backtracking on ``Phi``, CG to a relative tolerance
+    that follows the residual down. Started from phase 1's ``x`` the contact
+    states are nearly right and a few steps converge; started from zero it
+    needs many more (measured on the 2D lattice: 22 and 49 steps at 6e3 and
+    4e4 contacts, the active set changing by tens of contacts per step),
+    and the interior point alone ends in ill-conditioned systems (at 6e3
+    contacts 209, 526 and more than 600 CG iterations in its last three).
+
+Every iterate ``r`` of phase 2 lies in the cone exactly, so the result is
+checked (as always) by contactopt's equilibrium residual; ``tol`` is that
+target. Rattlers and other DOFs without contacts get a tiny diagonal shift
+(``1e-12`` of the mean diagonal); a Newton direction that fails the line
+search raises the shift 1000-fold (Levenberg--Marquardt; it falls back after
+a successful step), and a shift above the diagonal itself ends the solve
+(``numerical_error``). When no static solution exists the dual is
+unbounded below, the iterations stop without reaching ``tol``, and
+:func:`contactopt.static.solve.solve_static` seeks the certificate.
+
+Frictional cones (the Jacobian of the cone projection in phase 2, second-order
+cone scalings in phase 1) are not implemented: :func:`unsupported` names the
+methods that take them.
+
+References
+----------
+Mehrotra, On the implementation of a primal-dual interior point method, SIAM
+J. Optim. 2, 575 (1992). Hintermueller, Ito & Kunisch, The primal-dual active
+set strategy as a semismooth Newton method, SIAM J. Optim. 13, 865 (2003).
+Vanek, Mandel & Brezina, Algebraic multigrid by smoothed aggregation for
+second and fourth order elliptic problems, Computing 56, 179 (1996); Bell,
+Olson & Schroder, PyAMG: algebraic multigrid solvers in Python, JOSS 7, 4142
+(2022).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+from .problem import StaticProblem
+from .result import RawSolution, Status
+
+__all__ = ["OPTIONS", "ITERATES", "MAX_ITER", "SWITCH", "unsupported", "solve"]
+
+ITERATES = True
+
+OPTIONS = {
+    "switch": "phase 1 -> 2 when the complementarity r.s/n falls below this times the mean force (default 1e-4)",
+    "max_cg": "conjugate-gradient iterations per linear solve (default 300)",
+}
+
+MAX_ITER = 200
+"""Interior-point plus Newton iterations."""
+
+SWITCH = 1e-4
+"""Default ``switch`` (module docstring), measured on 2.4e5 contacts of the 2D lattice and 3.4e5 of the
+FCC one: 1e-4 took 0.81x (2D) and 0.90x (3D) the time of 1e-3; 1e-5 took 0.76x and 1.10x."""
+
+_SHIFT = 1e-12
+_NEWTON_RTOL = 1e-2  # CG forcing cap; with 0.1, Newton stalled at 1e5 contacts (74 iterations, 40 s, against 22, 19 s)
+_PHASE1_RTOL = 1e-2  # interior-point directions need little accuracy (measured: 0.8x the time of 1e-3, 40k contacts)
+_T_MIN = 1e-8
+
+
+def unsupported(problem: StaticProblem, formulation: str, method: str) -> str | None:
+    """Reason this backend cannot solve the problem, or None."""
+    if problem.friction:
+        return "frictional cones are not implemented in newton_amg (use clarabel, or transfer_accel)"
+    if formulation == "nnls":
+        return "newton_amg solves the strictly convex selections (min_norm, nearest, min_compliance, feasibility)"
+    return None
+
+
+class _Laplacian:
+    """``A(D) = H diag(D) H^T + shift I`` and conjugate gradients preconditioned by its AMG hierarchy."""
+
+    def __init__(self, H: sp.csr_matrix, B: NDArray[np.float64], max_cg: int, info: dict[str, Any]) -> None:
+        self.H, self.HT, self.B, self.max_cg, self.info = H, H.T.tocsr(), B, max_cg, info
+        self.A: sp.csr_matrix | None = None
+        self.M: spla.LinearOperator | None = None
+
+    def set(self, D: NDArray[np.float64], shift: float = _SHIFT) -> None:
+        """Assemble ``A(D)`` with ``shift`` times its mean diagonal added, and set up its AMG hierarchy."""
+        import pyamg
+
+        t0 = time.perf_counter()
+        A = (self.H @ sp.diags(D) @ self.HT).tocsr()
+        lam = shift * float(A.diagonal().mean() or 1.0)
+        self.A = (A + lam * sp.identity(A.shape[0], format="csr")).tocsr()
+        ml = pyamg.smoothed_aggregation_solver(self.A, B=self.B, symmetry="symmetric", max_coarse=100,
+                                               coarse_solver="pinv")
+        self.M = ml.aspreconditioner(cycle="V")
+        self.info["amg_setups"] += 1
+        self.info["seconds"]["amg_setup"] += time.perf_counter() - t0
+
+    def solve(self, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
+        """``A^-1 b`` by preconditioned CG to ``rtol`` (at most ``max_cg`` iterations)."""
+        t0 = time.perf_counter()
+        count = [0]
+
+        def tick(_: Any) -> None:
+            count[0] += 1
+
+        x, _ = spla.cg(self.A, b, rtol=rtol, M=self.M, maxiter=self.max_cg, callback=tick)
+        self.info["seconds"]["cg"] += time.perf_counter() - t0
+        self.info["cg_iterations"] += count[0]
+        return np.asarray(x)
+
+
+def _near_null_space(problem: StaticProblem) -> NDArray[np.float64]:
+    """Rigid translations of the particles (the Laplacian's near-null space), one column per axis."""
+    tr = problem.dofs.particle_translation
+    B = np.zeros((problem.n_dof, tr.shape[1]))
+    for k in range(tr.shape[1]):
+        B[tr[:, k], k] = 1.0
+    return B
+
+
+def _weights(problem: StaticProblem, formulation: str, options: dict[str, Any]
+             ) -> tuple[NDArray[np.float64], NDArray[np.float64], str]:
+    n = problem.n_contacts
+    w, rho, used = np.ones(n), np.zeros(n), formulation
+    if formulation == "feasibility":
+        used = "min_norm"
+    elif formulation == "min_compliance":
+        assert problem.compliance is not None
+        w = np.asarray(problem.compliance, dtype=float).copy()
+    elif formulation == "nearest":
+        rho = np.asarray(options["reference"], dtype=float).copy()
+    return w, rho, used
+
+
+def solve(
+    problem: StaticProblem,
+    formulation: str,
+    method: str,
+    tol: float,
+    max_iter: int | None,
+    callback: Callable[[dict[str, Any]], None] | None,
+    options: dict[str, Any],
+) -> RawSolution:
+    """Interior point, then semismooth Newton (module docstring)."""
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a diverging solve ends in a status
+        return _solve(problem, formulation, tol, max_iter, callback, options)
+
+
+def _solve(
+    problem: StaticProblem,
+    formulation: str,
+    tol: float,
+    max_iter: int | None,
+    callback: Callable[[dict[str, Any]], None] | None,
+    options: dict[str, Any],
+) -> RawSolution:
+    H, F = problem.H.tocsr(), problem.F
+    n = problem.n_contacts
+    w, rho, used = _weights(problem, formulation, options)
+    switch = float(options.get("switch", SWITCH))
+    max_cg = int(options.get("max_cg", 300))
+    cap = MAX_ITER if max_iter is None else int(max_iter)
+    _, group = np.unique(problem.group, return_inverse=True)
+    n_groups = int(group.max(initial=-1)) + 1
+    info: dict[str, Any] = {"objective_used": used, "phase1_iterations": 0, "phase2_iterations": 0,
+                            "cg_iterations": 0, "amg_setups": 0, "seconds": {"amg_setup": 0.0, "cg": 0.0}}
+    lap = _Laplacian(H, _near_null_space(problem), max_cg, info)
+
+    def residual(r: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
+        g = H @ r + F
+        if n_groups == 0:
+            return g, 0.0
+        body = np.sqrt(np.bincount(group, weights=g * g, minlength=n_groups))
+        pos = r[r > 0]
+        mean = float(pos.mean()) if pos.size else 0.0
+        return g, float(body.max()) / (mean if mean > 1e-6 else 1.0)
+
+    def report(it: int, phase: str, res: float, r: NDArray[np.float64]) -> bool:
+        if callback is None:
+            return False
+        try:
+            callback({"iteration": it, "residual": res, "phase": phase, "r": r})
+        except StopIteration:
+            return True
+        return False
+
+    # ---- phase 1: interior point
+    r, s, x = np.ones(n) + rho.clip(min=0.0), np.ones(n), np.zeros(problem.n_dof)
+    it = 0
+    while it < cap:
+        _, res = residual(r)
+        mu = float(r @ s) / n
+        if report(it, "interior_point", res, r):
+            return RawSolution(r, Status.STOPPED, "newton_amg: stopped by callback", it, info)
+        if mu <= switch * float(np.mean(r)) or not np.isfinite(mu):
+            break
+        rd = w * (r - rho) - lap.HT @ x - s
+        rp = H @ r + F
+        D = r / (w * r + s)
+        lap.set(D)
+        dx, dr, ds = _direction(lap, r, s, D, rd, rp, r * s)
+        a_p, a_d = _step(r, dr), _step(s, ds)
+        sigma = (float((r + a_p * dr) @ (s + a_d * ds)) / n / mu) ** 3
+        dx, dr, ds = _direction(lap, r, s, D, rd, rp, r * s + dr * ds - sigma * mu)
+        a = 0.995 * min(_step(r, dr), _step(s, ds))
+        r, s, x = r + a * dr, s + a * ds, x + a * dx
+        it += 1
+    info["phase1_iterations"] = it
+
+    # ---- phase 2: semismooth Newton on the dual
+    def dual(x: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        a = lap.HT @ x
+        rr = np.maximum(rho + a / w, 0.0)
+        return float(a @ rr - 0.5 * (w * (rr - rho) ** 2).sum() + F @ x), rr
+
+    phi, r = dual(x)
+    shift = _SHIFT
+    status, message = Status.MAX_ITER, f"newton_amg: {cap} iterations without reaching tol {tol:g}"
+    previous = np.inf
+    while True:
+        g, res = residual(r)
+        if report(it, "newton", res, r):
+            return RawSolution(r, Status.STOPPED, "newton_amg: stopped by callback", it, info)
+        if res <= tol:
+            status, message = Status.SOLVED, f"newton_amg: residual {res:.2e} <N> after {it} iterations"
+            break
+        if it >= cap:
+            break
+        J = (rho + (lap.HT @ x) / w > 0).astype(float)
+        gnorm = float(np.linalg.norm(g))
+        # inexact Newton: tighter as the residual falls (superlinear), never tighter than needed for tol
+        rtol = float(np.clip((gnorm / previous) ** 2 if np.isfinite(previous) else _NEWTON_RTOL, 1e-10, _NEWTON_RTOL))
+        rtol = min(_NEWTON_RTOL, max(rtol, 0.1 * tol * problem.mean_normal(r) / max(gnorm, 1e-300)))
+        previous = gnorm
+        lap.set(J / w, shift)
+        d = lap.solve(-g, rtol)
+        slope = float(g @ d)
+        t = 1.0
+        while np.isfinite(slope) and slope < 0:
+            phi_t, r_t = dual(x + t * d)
+            # Armijo, with the round-off of Phi (a sum over all contacts) as slack: near the solution the
+            # decrease falls below what double precision resolves (seen at 10^6 contacts, residual 1.5e-6)
+            if phi_t <= phi + 1e-4 * t * slope + 1e-14 * abs(phi) or t < _T_MIN:
+                break
+            t *= 0.5
+        if not (np.isfinite(slope) and slope < 0) or t < _T_MIN:
+            # a singular Newton matrix (DOFs whose contacts all opened): damp it (Levenberg--Marquardt)
+            shift *= 1e3
+            if shift > 1.0:
+                status, message = Status.NUMERICAL_ERROR, f"newton_amg: line search failed at residual {res:.2e} <N>"
+                break
+            it += 1
+            continue
+        shift = max(_SHIFT, shift * 1e-3)
+        x, phi, r = x + t * d, phi_t, r_t
+        it += 1
+        info["phase2_iterations"] += 1
+    return RawSolution(r, status, message, it, info)
+
+
+def _direction(lap: _Laplacian, r: NDArray[np.float64], s: NDArray[np.float64], D: NDArray[np.float64],
+               rd: NDArray[np.float64], rp: NDArray[np.float64], rc: NDArray[np.float64]
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Interior-point Newton direction ``(dx, dr, ds)`` for the complementarity target ``rc`` (module docstring)."""
+    dx = lap.solve(-rp + lap.H @ (D * (rd + rc / r)), _PHASE1_RTOL)
+    dr = D * (lap.HT @ dx - rd - rc / r)
+    return dx, dr, -(rc + s * dr) / r
+
+
+def _step(v: NDArray[np.float64], dv: NDArray[np.float64]) -> float:
+    """Largest step in (0, 1] keeping ``v + step dv >= 0``."""
+    neg = dv < 0
+    return min(1.0, float(np.min(-v[neg] / dv[neg]))) if neg.any() else 1.0

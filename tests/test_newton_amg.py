@@ -1,0 +1,109 @@
+"""The multilevel static method ``newton_amg`` (interior point, then semismooth Newton on AMG-CG).
+
+Its answers are the strictly convex selections, so they are checked against
+Clarabel's: the same objective value, the same forces to the solvers'
+accuracy, and the admissibility asserts of the testing kit; on the registered
+frictionless cases it agrees with the hand verdicts (solved or infeasible with
+a verified mechanism).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from contactopt import library, solve_static
+from contactopt.errors import OptionError
+from contactopt.static import StaticProblem, Status
+from contactopt.testing import assert_admissible, cases
+
+
+def _mean(r: np.ndarray) -> float:
+    return float(r[r > 0].mean())
+
+
+@cases.parametrize(friction=False)
+def test_registered_frictionless_cases(case):
+    net = case.network()
+    res = solve_static(net, "min_norm", "newton_amg", friction=False)
+    if case.feasible:
+        assert res.status is Status.SOLVED, res.message
+        assert_admissible(net, res.r, friction=False)
+        ref = solve_static(net, "min_norm", "clarabel", friction=False)
+        assert float((res.r**2).sum()) <= float((ref.r**2).sum()) * (1 + 1e-6) + 1e-12
+    else:
+        assert res.status is Status.INFEASIBLE, res.message
+        assert res.mechanism is not None
+
+
+@pytest.mark.parametrize("network", [lambda: library.fig8_network(nx=24, ny=16),
+                                     lambda: library.fcc_network(4, 4, 4)], ids=["fig8", "fcc"])
+def test_min_norm_matches_clarabel(network):
+    net = network()
+    res = solve_static(net, "min_norm", "newton_amg", friction=False, tol=1e-8)
+    ref = solve_static(net, "min_norm", "clarabel", friction=False, tol=1e-8)
+    assert res.status is Status.SOLVED and res.equilibrium_residual() <= 1e-8
+    assert np.all(res.r >= 0)
+    # the minimiser is unique: both are within their accuracy of it
+    assert np.abs(res.r - ref.r).max() <= 1e-3 * _mean(ref.r)
+    n_amg, n_ref = float((res.r**2).sum()), float((ref.r**2).sum())
+    assert n_amg <= n_ref * (1 + 1e-7)
+    assert n_amg >= n_ref * (1 - 1e-5)
+    assert res.info["phase1_iterations"] > 0 and res.info["phase2_iterations"] > 0
+
+
+def test_nearest_to_an_admissible_reference_returns_it():
+    net = library.fig8_network(nx=12, ny=8)
+    target = solve_static(net, "feasibility", "clarabel", friction=False, tol=1e-9).r  # an interior point
+    res = solve_static(net, "nearest", "newton_amg", friction=False, tol=1e-9, options={"reference": target})
+    assert res.status is Status.SOLVED
+    assert np.abs(res.r - target).max() <= 1e-5 * _mean(target)
+
+
+def test_min_compliance_matches_clarabel():
+    net = library.fig8_network(nx=12, ny=8, seed=2)
+    k = np.random.default_rng(0).uniform(0.5, 2.0, net.n_contacts) * 1e6
+    opts = {"stiffness": k}
+    res = solve_static(net, "min_compliance", "newton_amg", friction=False, tol=1e-9, options=opts)
+    ref = solve_static(net, "min_compliance", "clarabel", friction=False, tol=1e-9, options=opts)
+    assert res.status is Status.SOLVED
+    assert np.abs(res.r - ref.r).max() <= 1e-3 * _mean(ref.r)
+    c = 1.0 / k
+    assert float((c * res.r[:, 0] ** 2).sum()) <= float((c * ref.r[:, 0] ** 2).sum()) * (1 + 1e-7)
+
+
+def test_feasibility_is_solved_as_min_norm():
+    res = solve_static(library.fig8_network(nx=10, ny=6), "feasibility", "newton_amg", friction=False)
+    assert res.status is Status.SOLVED
+    assert res.info["objective_used"] == "min_norm"
+
+
+def test_refusals_name_the_methods_that_can():
+    net = library.fig8_network(nx=6, ny=4)
+    with pytest.raises(OptionError, match="frictional.*clarabel"):
+        solve_static(StaticProblem.from_network(library.disk_in_corner(), True), "min_norm", "newton_amg")
+    with pytest.raises(OptionError, match="cannot solve 'nnls'.*clarabel"):
+        solve_static(net, "nnls", "newton_amg", friction=False)
+
+
+def test_callback_sees_both_phases_and_can_stop():
+    net = library.fig8_network(nx=10, ny=6)
+    phases: list[str] = []
+
+    def watch(it):
+        phases.append(it["phase"])
+
+    solve_static(net, "min_norm", "newton_amg", friction=False, callback=watch)
+    assert phases[0] == "interior_point" and phases[-1] == "newton"
+
+    def stop(it):
+        if it["iteration"] >= 2:
+            raise StopIteration
+
+    assert solve_static(net, "min_norm", "newton_amg", friction=False, callback=stop).status is Status.STOPPED
+
+
+def test_iteration_cap_is_a_status_not_a_solution():
+    res = solve_static(library.fig8_network(nx=20, ny=14), "min_norm", "newton_amg", friction=False, max_iter=3)
+    assert res.status is not Status.SOLVED
+    assert "residual" in res.message
