@@ -78,12 +78,13 @@ SIZES: dict[str, Sizes] = {
     "small": Sizes(biaxial=500, uniaxial=200, shear=300, lattice=(60, 40), simple_shear=400, periods=4,
                    bounds_sample=100, cd_tol=1e-4),
     "paper": Sizes(biaxial=4000, uniaxial=4000, shear=3000, lattice=(150, 100), simple_shear=1000, periods=8,
-                   bounds_sample=100),
+                   bounds_sample=100, cd_tol=1e-4),
 }
-"""``small``: every figure in minutes on 2 cores (``reproduce all --size small`` in at most 15 min), its
-contact-dynamics steps solved to 1e-4 (the tolerance of LMGC90's runs; docs/contact.md measured the
-paper's protocol at 1e-4 against 1e-6: a third more steps, a fifth of the sweeps, and a static packing);
-``paper``: the paper's sizes at the engine's default tolerance (hours by contact dynamics; resumable)."""
+"""``small``: every figure in minutes on 2 cores (``reproduce all --size small`` in at most 15 min);
+``paper``: the paper's sizes (hours by contact dynamics; resumable). Both solve their contact-dynamics
+steps to 1e-4: the tolerance of LMGC90's runs, and below the paper's own precision (its weak forces are
+resolved down to 0.1 % of <N>, Sec. III); docs/contact.md measured the paper's protocol at 1e-4 against
+the engine's default 1e-6: a third more steps, a fifth of the sweeps, and a static packing."""
 
 
 @dataclass(frozen=True)
