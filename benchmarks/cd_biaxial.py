@@ -9,7 +9,7 @@ picks some; results to ``benchmarks/results/cd_biaxial.json``):
     protocol's stopping rule: steps, NSGS sweeps per step (median, mean, max),
     ns per contact-sweep (solve time over the sum of sweeps times contacts)
     and the time split detection / assembly / solve / update. With
-    ``--checkpoint FILE`` the run writes a checkpoint every 500 steps (the
+    ``--checkpoint FILE`` the run writes a checkpoint every 200 steps (the
     per-step records inside it) and a rerun resumes it.
 ``lmgc90``
     The protocol of the LMGC90 run in ``../shared/data/peers/lmgc90_2d_N1000``
@@ -94,7 +94,7 @@ def _progress(label: str):  # type: ignore[no-untyped-def]
     return show
 
 
-def part_paper(n: int, seed: int, checkpoint: Path | None) -> dict[str, Any]:
+def part_paper(n: int, seed: int, checkpoint: Path | None, tol: float | None) -> dict[str, Any]:
     from contactopt.md.protocols import BiaxialCompression, generate
 
     proto = BiaxialCompression(n=n)
@@ -108,8 +108,8 @@ def part_paper(n: int, seed: int, checkpoint: Path | None) -> dict[str, Any]:
         record(state)
 
     t0 = time.perf_counter()
-    res = generate(proto, seed, engine="cd", callback=_progress("paper"), progress_every=250, snapshot_every=1,
-                   on_snapshot=snap, checkpoint=checkpoint, checkpoint_every=500 if checkpoint else 0,
+    res = generate(proto, seed, engine="cd", cd_tol=tol, callback=_progress("paper"), progress_every=250,
+                   snapshot_every=1, on_snapshot=snap, checkpoint=checkpoint, checkpoint_every=200 if checkpoint else 0,
                    resume=resume)
     if res.status in ("interrupted", "stopped"):
         raise SystemExit(f"paper: {res.status} at step {res.state.step}; rerun with the same --checkpoint to resume")
@@ -215,6 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sample", type=int, default=8, help="3D step problems timed against Siconos")
     ap.add_argument("--repeat", type=int, default=3, help="most runs of a 3D timing (the best is kept)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--tol", type=float, default=None,
+                    help="paper part: tolerance of every step (Siconos error; default: the engine's, 1e-6)")
     ap.add_argument("--checkpoint", default=None, help="paper part: checkpoint file; an existing one is resumed")
     ap.add_argument("--out", default=str(RESULTS))
     args = ap.parse_args(argv)
@@ -233,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     for part in parts:
         print(f"== {part}", flush=True)
         if part == "paper":
-            data["paper"] = part_paper(args.n, args.seed, Path(args.checkpoint) if args.checkpoint else None)
+            data["paper"] = part_paper(args.n, args.seed, Path(args.checkpoint) if args.checkpoint else None, args.tol)
         elif part == "lmgc90":
             data["lmgc90"] = part_lmgc90(args.n_lmgc90, args.seed, args.max_steps)
         elif part == "3d":

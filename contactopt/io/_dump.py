@@ -41,6 +41,7 @@ adds 0.5 s (``benchmarks/read_dump.py`` times the whole reader).
 
 from __future__ import annotations
 
+import warnings
 from bisect import bisect_right
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -241,10 +242,13 @@ def _text_lines(block: bytes) -> list[str]:
 def _parse_fast(block: bytes, m: int, n_columns: int) -> NDArray[np.float64] | None:
     """The block's values by ``numpy.fromstring``, or None where that parse
     cannot be trusted to equal Python's ``float`` (a failure, a count off, a NaN)."""
-    try:
-        vals = np.fromstring(block, sep=" ")
-    except ValueError:
-        return None
+    with warnings.catch_warnings():
+        # numpy warns (DeprecationWarning) and returns a partial array on unparsable text: treat as failure
+        warnings.simplefilter("error", DeprecationWarning)
+        try:
+            vals = np.fromstring(block, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
     if vals.size != m * n_columns or np.isnan(vals).any():
         return None
     return vals.reshape(m, n_columns)
