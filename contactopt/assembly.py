@@ -189,15 +189,20 @@ def equilibrium_matrix(network: ContactNetwork, friction: bool = False) -> sp.cs
     docstring), which :func:`relative_velocity` computes directly; the tests
     hold the two against each other.
     """
-    dofs = dof_map(network, friction)
-    d, n_c, n_p = network.dim, network.n_contacts, network.n_particles
+    return _columns(network, dof_map(network, friction), friction, slice(None))
+
+
+def _columns(network: ContactNetwork, dofs: DofMap, friction: bool, part: slice) -> sp.csr_matrix:
+    """The columns of H for the contacts ``part`` (a range), as an (n_dof, len * m) matrix."""
+    d, n_p = network.dim, network.n_particles
     m = d if friction else 1
-    basis = network.basis[:, :m]  # (n_c, m, d)
+    basis = network.basis[part, :m]  # (n_c, m, d)
+    n_c = basis.shape[0]
     rows: list[NDArray[np.int64]] = []
     cols: list[NDArray[np.int64]] = []
     vals: list[NDArray[np.float64]] = []
     col = (np.arange(n_c)[:, None] * m + np.arange(m)[None, :])  # (n_c, m)
-    i, j = network.pairs[:, 0], network.pairs[:, 1]
+    i, j = network.pairs[part, 0], network.pairs[part, 1]
     pp = i < n_p
     # translations of j (always a particle)
     for ax in range(d):
@@ -216,7 +221,7 @@ def equilibrium_matrix(network: ContactNetwork, friction: bool = False) -> sp.cs
         vals.append(-basis[sel, :, ax].ravel())
     # rotations: e_k . (w x l) = w . (l x e_k)
     if friction and dofs.particle_rotation is not None:
-        l_i, l_j = network.lever_arms()
+        l_i, l_j = network.lever_arms(part)
         if d == 2:
             lxe_j = l_j[:, None, 0] * basis[:, :, 1] - l_j[:, None, 1] * basis[:, :, 0]
             lxe_i = l_i[:, None, 0] * basis[:, :, 1] - l_i[:, None, 1] * basis[:, :, 0]
@@ -239,7 +244,7 @@ def equilibrium_matrix(network: ContactNetwork, friction: bool = False) -> sp.cs
     # cell strain: u_k += e_k . (E b), E = sym basis of (alpha, beta)
     cell = network.cell
     if cell is not None and cell.stress is not None and cell.periodic.any():
-        bv = network.branch_vectors
+        bv = network.branch_vectors[part]
         first = int(np.flatnonzero(dofs.kind == KIND_STRAIN)[0])
         for c, (al, be) in enumerate(cell.strain_components()):
             if al == be:
@@ -374,80 +379,17 @@ def body_residuals(
     return (_contact_resultants(network, rr[:, :m], fr) + F) / dof_map(network, fr).scale
 
 
-def _contact_resultants(network: ContactNetwork, r: ArrayLike, friction: bool = False,
+def _contact_resultants(network: ContactNetwork, r: NDArray[np.float64], friction: bool,
                         chunk: int = 1 << 16) -> NDArray[np.float64]:
-    """``H r`` computed contact by contact, without forming H (linear in the contacts).
+    """``H r`` from the columns of H (:func:`equilibrium_matrix`), ``chunk`` contacts at a time.
 
-    With ``f_a = sum_k r_{a,k} e_k`` the force on j (global), every particle
-    receives the sum of ``f_a`` (and, with friction, of ``l_j x f_a``) over
-    the contacts where it is j, minus the same with ``l_i`` where it is i;
-    a loaded boundary DOF of body i the sum of ``-f_a``; a cell strain DOF
-    ``(alpha, beta)`` the sum of ``sym(f_a (x) b_a)_{alpha beta}``. Equal
-    to ``equilibrium_matrix(network, friction) @ r.ravel()`` up to rounding.
-    The contacts are taken ``chunk`` at a time, so that the temporaries stay
-    small whatever the network's size.
-
-    Parameters
-    ----------
-    r : (n_c, m) array_like
-        Local reactions, ``m = d`` with friction, else 1.
-
-    Returns
-    -------
-    (n_dof,) float
-        On the DOFs of :func:`dof_map`.
+    Memory stays bounded by one chunk's columns whatever the network's size (H itself holds up to
+    36 entries per 3D frictional contact).
     """
     dofs = dof_map(network, friction)
-    d, n_p, n_c = network.dim, network.n_particles, network.n_contacts
-    m = d if friction else 1
-    rr = np.asarray(r, dtype=float).reshape(n_c, m)
-    rotations = friction and dofs.particle_rotation is not None
-    n_rot = 0 if dofs.particle_rotation is None else dofs.particle_rotation.shape[1]
-    force = np.zeros((n_p, d))
-    torque = np.zeros((n_p, n_rot))
-    brow = _boundary_rows(network, dofs)
-    boundary = dict.fromkeys(brow, 0.0)
-    cell = network.cell
-    strain = cell is not None and cell.stress is not None and bool(cell.periodic.any())
-    components = cell.strain_components() if strain and cell is not None else []
-    cell_rows = np.zeros(len(components))
-    branch = network.branch_vectors if components else None
-
-    def add(total: NDArray[np.float64], body: NDArray[np.int64], values: NDArray[np.float64], sign: float) -> None:
-        for c in range(values.shape[1]):
-            total[:, c] += sign * np.bincount(body, values[:, c], n_p)
-
-    for lo in range(0, n_c, chunk):
-        part = slice(lo, min(lo + chunk, n_c))
-        f = np.einsum("akl,ak->al", network.basis[part, :m], rr[part])
-        i, j = network.pairs[part, 0], network.pairs[part, 1]
-        pp = i < n_p
-        add(force, j, f, 1.0)
-        add(force, i[pp], f[pp], -1.0)
-        for (b, ax) in brow:
-            boundary[b, ax] -= f[i == b, ax].sum()
-        if rotations:
-            l_i, l_j = network.lever_arms(part)
-            if d == 2:
-                tau_j = (l_j[:, 0] * f[:, 1] - l_j[:, 1] * f[:, 0])[:, None]
-                tau_i = (l_i[pp, 0] * f[pp, 1] - l_i[pp, 1] * f[pp, 0])[:, None]
-            else:
-                tau_j, tau_i = np.cross(l_j, f), np.cross(l_i[pp], f[pp])
-            add(torque, j, tau_j, 1.0)
-            add(torque, i[pp], tau_i, -1.0)
-        if branch is not None:
-            bv = branch[part]
-            for c, (al, be) in enumerate(components):
-                cell_rows[c] += (f[:, al] @ bv[:, al] if al == be
-                                 else 0.5 * (f[:, al] @ bv[:, be] + f[:, be] @ bv[:, al]))
     out = np.zeros(dofs.n_dof)
-    out[dofs.particle_translation.ravel()] = force.ravel()
-    if rotations and dofs.particle_rotation is not None:
-        out[dofs.particle_rotation.ravel()] = torque.ravel()
-    for key, row in brow.items():
-        out[row] = boundary[key]
-    if components:
-        first = int(np.flatnonzero(dofs.kind == KIND_STRAIN)[0])
-        out[first:first + len(components)] = cell_rows
+    for lo in range(0, network.n_contacts, chunk):
+        part = slice(lo, min(lo + chunk, network.n_contacts))
+        out += _columns(network, dofs, friction, part) @ r[part].ravel()
     return out
 

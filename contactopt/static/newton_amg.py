@@ -167,6 +167,7 @@ def _weights(problem: StaticProblem, formulation: str, options: dict[str, Any]
     return w, rho, used
 
 
+@np.errstate(over="ignore", invalid="ignore", divide="ignore")  # a diverging solve ends in a status, not warnings
 def solve(
     problem: StaticProblem,
     formulation: str,
@@ -177,38 +178,18 @@ def solve(
     options: dict[str, Any],
 ) -> RawSolution:
     """Interior point, then semismooth Newton (module docstring)."""
-    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):  # a diverging solve ends in a status
-        return _solve(problem, formulation, tol, max_iter, callback, options)
-
-
-def _solve(
-    problem: StaticProblem,
-    formulation: str,
-    tol: float,
-    max_iter: int | None,
-    callback: Callable[[dict[str, Any]], None] | None,
-    options: dict[str, Any],
-) -> RawSolution:
     H, F = problem.H.tocsr(), problem.F
     n = problem.n_contacts
     w, rho, used = _weights(problem, formulation, options)
     switch = float(options.get("switch", SWITCH))
     max_cg = int(options.get("max_cg", 300))
     cap = MAX_ITER if max_iter is None else int(max_iter)
-    _, group = np.unique(problem.group, return_inverse=True)
-    n_groups = int(group.max(initial=-1)) + 1
     info: dict[str, Any] = {"objective_used": used, "phase1_iterations": 0, "phase2_iterations": 0,
                             "cg_iterations": 0, "amg_setups": 0, "seconds": {"amg_setup": 0.0, "cg": 0.0}}
     lap = _Laplacian(H, _near_null_space(problem), max_cg, info)
 
     def residual(r: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
-        g = H @ r + F
-        if n_groups == 0:
-            return g, 0.0
-        body = np.sqrt(np.bincount(group, weights=g * g, minlength=n_groups))
-        pos = r[r > 0]
-        mean = float(pos.mean()) if pos.size else 0.0
-        return g, float(body.max()) / (mean if mean > 1e-6 else 1.0)
+        return problem.residual(r), problem.equilibrium_residual(r)
 
     def report(it: int, phase: str, res: float, r: NDArray[np.float64]) -> bool:
         if callback is None:

@@ -91,6 +91,7 @@ class StaticProblem:
     network: ContactNetwork | None = None
     friction_source: str | None = None
     _col_norm2: NDArray[np.float64] | None = field(default=None, repr=False)
+    _groups: tuple[int, NDArray[np.int64]] | None = field(default=None, repr=False)
 
     @classmethod
     def from_network(
@@ -187,8 +188,11 @@ class StaticProblem:
     def body_residuals(self, r: NDArray[np.float64]) -> NDArray[np.float64]:
         """Per residual group, the norm of its scaled residual rows (force units)."""
         res = self.residual(r)
-        uniq, inv = np.unique(self.group, return_inverse=True)
-        return np.sqrt(np.bincount(inv, weights=res**2, minlength=uniq.size))
+        if self._groups is None:  # computed once: iterative backends call this every iteration
+            uniq, inv = np.unique(self.group, return_inverse=True)
+            self._groups = (int(uniq.size), inv.ravel())
+        n, inv = self._groups
+        return np.sqrt(np.bincount(inv, weights=res**2, minlength=n))
 
     def equilibrium_residual(self, r: NDArray[np.float64], relative: bool = True) -> float:
         """Max over bodies of ``max(|f|, |tau|/R)``, divided by <N> if ``relative``.
