@@ -83,10 +83,9 @@ The plot of residual versus iteration uses what the methods record:
 ``transfer``/``transfer_accel`` their residual at every check
 (``info["history"]``), contact ``clarabel``/``osqp`` their Coulomb error
 after each convex solve (``info["fixed_point_errors"]``), ``newton`` its
-best error after each proximal iteration (``info["errors"]``). NSGS's
-sweeps run in one compiled call, so its history is measured separately on
-the plotted problem: about :data:`HISTORY_POINTS` runs up to geometrically
-spaced sweep counts, each warm-started from the last (the same iterates: NSGS's state is ``r``).
+best error after each proximal iteration (``info["errors"]``), ``nsgs``
+its error at the start, after its compiled plain sweeps and at every check
+of its Anderson-accelerated phase (``info["history"]``).
 The interior-point methods and the static OSQP, HiGHS, cvxpy and
 scipy_nnls record none and are not in that plot.
 
@@ -131,7 +130,7 @@ from .static import StaticProblem, solve_static
 from .static.result import StaticResult, Status
 
 __all__ = ["SUITES", "STATIC_PAIRS", "SuiteProblem", "SuiteRun", "suite_problems", "run_suite", "check_options",
-           "performance_profile", "nsgs_history", "method_labels", "markdown", "write_outputs"]
+           "performance_profile", "method_labels", "markdown", "write_outputs"]
 
 STATIC_PAIRS: tuple[tuple[str, str], ...] = (
     ("transfer", "nnls"),
@@ -162,8 +161,6 @@ CD_DT = 1e-3
 """Time step (s) of the generated CD step problems."""
 TIME_FLOOR = 1e-6
 """Least time (s) in the performance profile."""
-HISTORY_POINTS = 30
-"""Warm-started NSGS runs that measure its residual history."""
 PROFILE_AT = (1.0, 2.0, 10.0)
 
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
@@ -417,39 +414,15 @@ def _run_contact(p: SuiteProblem, label: str, tol: float, max_iter: int | None) 
     err = float(prob.error(res.r, "siconos")) if np.all(np.isfinite(res.r)) else math.inf
     row.update(status=res.status.value, time=res.solve_time, iterations=int(res.iterations), residual=err,
                cone_violation=float(prob.cone_violation(res.r)), message=res.message[:300], solved=bool(err <= tol))
+    if isinstance(res.info.get("history"), dict):  # nsgs: sweep counts with their errors
+        row["history"] = {"iteration": [int(x) for x in res.info["history"]["iteration"]],
+                          "residual": [float(x) for x in res.info["history"]["residual"]]}
     key = {"clarabel": "fixed_point_errors", "osqp": "fixed_point_errors", "newton": "errors"}.get(label)
     hist = res.info.get(key) if key else None
     if hist:
         start = 0 if label == "newton" else 1  # newton's list starts with the error of the start
         row["history"] = {"iteration": list(range(start, start + len(hist))), "residual": [float(x) for x in hist]}
     return row, res
-
-
-def nsgs_history(problem: ContactProblem, sweeps: int, tol: float, points: int = HISTORY_POINTS
-                 ) -> dict[str, list[Any]]:
-    """NSGS's Siconos-scaled error at about ``points`` sweep counts, geometrically spaced up to ``sweeps``.
-
-    Each run continues the last from its impulses (``warm_start``), so the
-    iterates are those of one run of ``sweeps`` sweeps (module docstring);
-    the list starts with the error of ``r = 0`` at sweep 0 and stops early
-    when ``tol`` is met.
-    """
-    marks = np.unique(np.round(np.geomspace(1, max(sweeps, 1), max(points, 1))).astype(int))
-    r = np.zeros(problem.n)
-    its, errs = [0], [float(problem.error(r))]
-    done = 0
-    for mark in marks:
-        res = solve_contact(problem, "nsgs", tol=tol, max_iter=int(mark) - done, warm_start=r)
-        _interrupted(res.status)
-        if res.iterations == 0:
-            break
-        done += int(res.iterations)
-        r = res.r
-        its.append(done)
-        errs.append(float(res.error_siconos))
-        if res.success:
-            break
-    return {"iteration": its, "residual": errs}
 
 
 # ------------------------------------------------------------------ agreement
@@ -622,7 +595,7 @@ class SuiteRun:
 
 def run_suite(problems: Sequence[SuiteProblem], items: Sequence[str] = (), methods: Sequence[str] | None = None,
               tol: float | None = None, max_iter: int | None = None,
-              progress: Callable[[str], None] | None = None, histories: bool = True) -> SuiteRun:
+              progress: Callable[[str], None] | None = None) -> SuiteRun:
     """Run every selected method on every problem and check every answer (module docstring).
 
     Parameters
@@ -640,8 +613,6 @@ def run_suite(problems: Sequence[SuiteProblem], items: Sequence[str] = (), metho
         Iteration cap of every method; default :data:`MAX_ITER`.
     progress : callable, optional
         Called with one line of text per solve.
-    histories : bool
-        Measure NSGS's residual history on the largest contact problem.
 
     Returns
     -------
@@ -684,8 +655,7 @@ def run_suite(problems: Sequence[SuiteProblem], items: Sequence[str] = (), metho
                     progress(f"[{k}/{total} {time.perf_counter() - t0:6.1f} s] {p.name} {lab}: {what}")
             (_agree_static if p.kind == "static" else _agree_contact)(p, rows, results, info)
             info["done"] = True
-        if histories:
-            _histories(run, problems, progress)
+        _histories(run, problems)
         run.complete = True
     except KeyboardInterrupt:
         if progress is not None:
@@ -693,23 +663,15 @@ def run_suite(problems: Sequence[SuiteProblem], items: Sequence[str] = (), metho
         run.problems = [p for p in run.problems if p["done"]]
         names = {p["name"] for p in run.problems}
         run.rows = [r for r in run.rows if r["problem"] in names]
-        _histories(run, [p for p in problems if p.name in names], None, measure=False)
+        _histories(run, [p for p in problems if p.name in names])
     return run
 
 
-def _histories(run: SuiteRun, problems: Sequence[SuiteProblem], progress: Callable[[str], None] | None,
-               measure: bool = True) -> None:
-    """Mark the largest problem of each kind as the plotted one; with ``measure``, NSGS's history there."""
+def _histories(run: SuiteRun, problems: Sequence[SuiteProblem]) -> None:
+    """Mark the largest problem of each kind as the one whose residual histories are plotted."""
     for kind in run.kinds():
-        mine = [p for p in problems if p.kind == kind]
-        big = max(mine, key=lambda p: p.n_unknowns)
+        big = max((p for p in problems if p.kind == kind), key=lambda p: p.n_unknowns)
         next(i for i in run.problems if i["name"] == big.name)["history_plotted"] = True
-        row = next((r for r in run.rows if r["problem"] == big.name and r["method"] == "nsgs"
-                    and r["iterations"]), None)
-        if measure and row is not None and isinstance(big.problem, ContactProblem):
-            if progress is not None:
-                progress(f"nsgs residual history on {big.name} ({row['iterations']} sweeps)")
-            row["history"] = nsgs_history(big.problem, int(row["iterations"]), run.tol["contact"])
 
 
 def _warm_up(chosen: set[str]) -> None:

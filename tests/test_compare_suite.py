@@ -79,7 +79,7 @@ def test_a_wrong_answer_is_not_solved(monkeypatch: pytest.MonkeyPatch) -> None:
         return res
 
     monkeypatch.setattr(cs, "solve_static", corrupt)
-    run = cs.run_suite(_first_static(), methods=["clarabel/feasibility", "clarabel/min_norm"], histories=False)
+    run = cs.run_suite(_first_static(), methods=["clarabel/feasibility", "clarabel/min_norm"])
     rows = {r["method"]: r for r in run.rows}
     bad, good = rows["clarabel/feasibility"], rows["clarabel/min_norm"]
     assert bad["status"] == "solved" and not bad["solved"] and bad["residual"] > 0.1
@@ -96,7 +96,7 @@ def test_a_loose_solve_is_not_solved_at_the_suite_tol(monkeypatch: pytest.Monkey
 
     monkeypatch.setattr(cs, "solve_contact", loose)
     probs = [p for p in cs.suite_problems(["small"]) if p.name.startswith("cd_fig8")]
-    run = cs.run_suite(probs, methods=["nsgs", "newton"], histories=False)
+    run = cs.run_suite(probs, methods=["nsgs", "newton"])
     rows = {r["method"]: r for r in run.rows}
     assert rows["nsgs"]["status"] == "solved"  # solved at the 1e-2 it was given ...
     assert not rows["nsgs"]["solved"] and rows["nsgs"]["residual"] > run.tol["contact"]  # ... not at the suite's
@@ -116,7 +116,7 @@ def test_ctrl_c_keeps_the_problems_finished(monkeypatch: pytest.MonkeyPatch) -> 
 
     monkeypatch.setattr(cs, "solve_static", interrupt)
     probs = [p for p in cs.suite_problems(["small"]) if p.kind == "static"][:2]
-    run = cs.run_suite(probs, methods=["clarabel/feasibility", "clarabel/min_norm"], histories=False)
+    run = cs.run_suite(probs, methods=["clarabel/feasibility", "clarabel/min_norm"])
     assert not run.complete
     assert [p["name"] for p in run.problems] == [probs[0].name]
     assert {r["problem"] for r in run.rows} == {probs[0].name} and len(run.rows) == 2
@@ -139,15 +139,17 @@ def test_performance_profile_hand_table() -> None:
     assert nan["a"].tolist() == [0.5] and nan["b"].tolist() == [0.5]  # nan: not solved; 0 s: the floor
 
 
-def test_nsgs_history_is_one_run() -> None:
+def test_nsgs_history_is_its_own_run() -> None:
     prob = [p for p in cs.suite_problems(["small"]) if p.name.startswith("cd_fig8")][0].problem
     assert isinstance(prob, ContactProblem)
-    hist = cs.nsgs_history(prob, 200, 1e-14, points=7)
-    once = solve_contact(prob, "nsgs", tol=1e-14, max_iter=200)
-    # the start, then geomspace(1, 200, 7) rounded: 1, 2, 6, 14, 34, 83, 200 sweeps
-    assert hist["iteration"] == [0, 1, 2, 6, 14, 34, 83, 200]
+    run = cs.run_suite([p for p in cs.suite_problems(["small"]) if p.name.startswith("cd_fig8")], methods=["nsgs"])
+    row = run.rows[0]
+    once = solve_contact(prob, "nsgs", tol=run.tol["contact"])
+    hist = row["history"]
+    assert hist["iteration"][0] == 0 and hist["iteration"][-1] == once.iterations == row["iterations"]
+    assert hist["residual"][0] == pytest.approx(prob.error(np.zeros(prob.n)), rel=1e-12)
     assert hist["residual"][-1] == pytest.approx(once.error_siconos, rel=1e-6)
-    assert all(b < a for a, b in zip(hist["residual"], hist["residual"][1:]))
+    assert all(b > a for a, b in zip(hist["iteration"], hist["iteration"][1:]))
 
 
 def _inside(ax) -> None:  # type: ignore[no-untyped-def]
@@ -257,7 +259,7 @@ def test_a_verified_mechanism_is_the_answer_without_equilibrium() -> None:
     net = disk_on_slope(mu=0.0)  # a frictionless disk on a slope: no static solution
     assert net.meta["expected"]["feasible"] is False
     prob = cs._static("slope", "static", "disk_on_slope()", net, None)
-    run = cs.run_suite([prob], methods=["clarabel/feasibility", "clarabel/nnls", "transfer"], histories=False)
+    run = cs.run_suite([prob], methods=["clarabel/feasibility", "clarabel/nnls", "transfer"])
     for r in run.rows:
         assert r["status"] == "infeasible" and r["solved"] and r["residual"] > 1e-3
     assert run.problems[0]["reference"] is None

@@ -247,7 +247,9 @@ def test_compiled_nsgs_loop_equals_the_python_loop(m):
     p = random_problem(n_bodies=15, n_contacts=30, m=m, mu=0.4, seed=30 + m)
     res = {b: solve_contact(p, tol=1e-10, options={"backend": b}) for b in ("numba", "python")}
     assert res["numba"].status is Status.SOLVED and res["numba"].iterations == res["python"].iterations
-    assert np.allclose(res["numba"].r, res["python"].r, rtol=1e-12, atol=1e-14)
+    # equal to round-off, relative to the largest reaction (3e-14 measured for m = 3, where the Anderson phase
+    # mixes sweeps whose local Newton solves round differently when compiled)
+    assert np.abs(res["numba"].r - res["python"].r).max() <= 1e-12 * np.abs(res["python"].r).max()
     W = p.W
     for b in ("numba", "python"):
         ip, ix, d = kernels(b).csr_to_csc(W.indptr.astype(np.int64), W.indices.astype(np.int64), W.data, p.n)
@@ -292,12 +294,41 @@ def test_nsgs_options_warm_start_and_status():
     assert co.solve_contact is solve_contact and isinstance(base, co.ContactResult)
 
 
+@pytest.mark.parametrize("case", ["fig8", "random2d"])
+def test_anderson_cuts_the_sweeps_of_a_dense_packing_and_answers_with_a_sweep(case):
+    # a dense step problem from rest: plain NSGS needs thousands of sweeps (the slow modes of the force
+    # chains), the Anderson-mixed sweeps a tenth or less (measured: 2205 vs 190 and 14 880 vs 330); the
+    # answer is a sweep's output, so it lies in the cones exactly, and the u agree to the tolerance
+    from contactopt.library import fig8_network, random_network
+
+    if case == "fig8":
+        p = ContactProblem.from_network(fig8_network(nx=30, ny=20), 1e-4, False)
+    else:
+        net = random_network(n=300, dim=2, seed=0, mu=0.5, load="consistent", friction_load=True)
+        p = ContactProblem.from_network(net, 1e-4, True)
+    plain = solve_contact(p, tol=1e-6, max_iter=50_000, options={"acceleration": "none"})
+    fast = solve_contact(p, tol=1e-6, max_iter=50_000)
+    assert plain.status is Status.SOLVED and fast.status is Status.SOLVED
+    assert fast.info["acceleration"] == "anderson" and plain.info["acceleration"] == "none"
+    assert 5 * fast.iterations <= plain.iterations
+    assert p.cone_violation(fast.r) <= 1e-15 * np.abs(fast.r).max()
+    assert np.linalg.norm(fast.u - plain.u) <= 1e-5 * np.linalg.norm(p.q)  # u ~ 0 at rest: scaled by q
+    hist = fast.info["history"]
+    assert hist["iteration"][0] == 0 and hist["iteration"][-1] == fast.iterations
+    assert hist["residual"][-1] == pytest.approx(fast.error_siconos, rel=1e-9) and hist["residual"][0] > 1e3 * 1e-6
+    again = solve_contact(p, tol=1e-6, max_iter=50_000)  # no hidden state: the same sweeps, the same r
+    assert again.iterations == fast.iterations and np.array_equal(again.r, fast.r)
+    capped = solve_contact(p, tol=1e-6, max_iter=40)  # the cap falls inside the accelerated phase
+    assert capped.status is Status.MAX_ITER and capped.iterations == 40
+    assert p.cone_violation(capped.r) <= 1e-15 * np.abs(capped.r).max()
+
+
 def test_bad_input():
     p3 = random_problem(n_bodies=4, n_contacts=4, m=3, mu=0.3, seed=0)
     p1 = random_problem(n_bodies=4, n_contacts=4, m=1, mu=0.0, seed=0)
     with pytest.raises(OptionError, match="unknown method 'pgs'; available: nsgs, clarabel, osqp, lemke, newton"):
         solve_contact(p1, method="pgs")
-    with pytest.raises(OptionError, match=r"unknown option\(s\) \['sweeps'\].*valid: backend, check_every"):
+    with pytest.raises(OptionError, match=r"unknown option\(s\) \['sweeps'\].*valid: acceleration, backend, check_every"):
         solve_contact(p1, options={"sweeps": 3})
     with pytest.raises(OptionError, match="valid: none"):
         solve_contact(p1, method="lemke", options={"eps": 1e-9})
@@ -309,6 +340,10 @@ def test_bad_input():
         solve_contact(p1, options={"order": "zigzag"})
     with pytest.raises(OptionError, match="omega must be in"):
         solve_contact(p1, options={"omega": 2.5})
+    with pytest.raises(OptionError, match="acceleration 'aitken' unknown; valid: anderson, none"):
+        solve_contact(p1, options={"acceleration": "aitken"})
+    with pytest.raises(OptionError, match="memory must be >= 1, got 0"):
+        solve_contact(p1, options={"memory": 0})
     with pytest.raises(OptionError, match="warm_start must be 4 finite numbers"):
         solve_contact(p1, warm_start=[0.0, 1.0])
     with pytest.raises(OptionError, match="tol must be a positive number"):

@@ -158,10 +158,14 @@ def test_cd_run_relaxed_to_rest_is_a_static_solution_inside_the_force_bounds():
     mass = 2600 * np.pi * R**2
     net = ContactNetwork(x, R, None, masses=mass, boundaries=walls, loads=np.column_stack([np.zeros(n), -G * mass]))
     step = None
+    still = False
     for k in range(4000):
         step = cd_step(net, 1e-3, mu=0.3, method="nsgs", tol=1e-10, previous=step)
         net = step.network
-        if k > 50 and np.abs(net.velocities).max() < 1e-10 and np.abs(net.spins).max() < 1e-8:
+        # at rest before and after the step: a plastic impact can stop everything in one step, and that
+        # step's impulses balance the momentum it took away, not the loads
+        was_still, still = still, np.abs(net.velocities).max() < 1e-10 and np.abs(net.spins).max() < 1e-8
+        if k > 50 and still and was_still:
             break
     else:
         pytest.fail("the packing did not come to rest in 4000 steps")

@@ -122,6 +122,8 @@ class Kernels(NamedTuple):
     nsgs: Callable[..., tuple[int, float, float]]
     solve_csr: Callable[..., tuple[int, float, float]]
     sweep3: Callable[..., float]
+    setup_csr: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+    anderson: Callable[..., tuple[int, float, float, int, int]]
     compiled: bool
 
 
@@ -801,13 +803,142 @@ def _nsgs(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndar
     return sweeps, err, dmax
 
 
+def _anderson(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, Wd: np.ndarray, P: np.ndarray,
+              q: np.ndarray, mu: np.ndarray, r: np.ndarray, u: np.ndarray, order: np.ndarray, omega: float,
+              tol: float, cap: int, check: int, q_norm: float, memory: int, sweeps: int, hist_it: np.ndarray,
+              hist_err: np.ndarray) -> tuple[int, float, float, int, int]:
+    """Anderson-mixed sweeps (:mod:`contactopt.contact.nsgs`) from ``sweeps`` done up to ``cap``, in place on
+    ``r`` and ``u`` (W's CSC arrays, the blocks of :func:`_setup_csr`). After each sweep ``g = G(x)``, with
+    ``f = g - x``: the memory is dropped when ``||f||`` grew; else the pair (g, f) enters it (differences
+    ``dG``, ``dF`` with their Gram matrix ``dF dF^T`` kept current), ``gamma`` solves the normal equations
+    (shifted by 1e-12 of the trace; a singular system drops the memory) and ``r = P_K(g - dG gamma)``,
+    ``u = W r + q``. The error is that of a sweep's output, checked every ``check`` sweeps as in
+    :func:`_nsgs` (written to ``hist_it``, ``hist_err``); on return ``r`` is a sweep's output and ``u = W r + q``
+    exact. Returns (sweeps, error, last max |dr|, memory restarts, history entries written)."""
+    m = Wd.shape[1]
+    n = r.shape[0]
+    dG = np.empty((memory, n))
+    dF = np.empty((memory, n))
+    A = np.zeros((memory, memory))
+    x = np.empty(n)
+    f = np.empty(n)
+    g_prev = np.empty(n)
+    f_prev = np.empty(n)
+    ra = np.empty(3)
+    have_prev = False
+    filled = 0
+    slot = 0
+    restarts = 0
+    n_hist = 0
+    prev = np.inf
+    _residual_velocity(indptr, indices, data, r, q, u)
+    while True:
+        for i in range(n):
+            x[i] = r[i]
+        if m == 3:
+            dmax = _sweep3(indptr, indices, data, Wd, P, mu, r, u, order, omega)
+        else:
+            dmax = _sweep(indptr, indices, data, Wd, mu, r, u, order, omega)
+        sweeps += 1
+        if sweeps % check == 0 or sweeps >= cap:
+            err = _error(r, u, mu, m, q_norm)
+            if err <= tol or sweeps >= cap:
+                _residual_velocity(indptr, indices, data, r, q, u)
+                err = _error(r, u, mu, m, q_norm)
+            hist_it[n_hist] = sweeps
+            hist_err[n_hist] = err
+            n_hist += 1
+            if err <= tol or sweeps >= cap:
+                return sweeps, err, dmax, restarts, n_hist
+        step = 0.0
+        for i in range(n):
+            f[i] = r[i] - x[i]
+            step += f[i] * f[i]
+        step = np.sqrt(step)
+        if step > prev:  # a contact changed state: drop the memory
+            filled = 0
+            slot = 0
+            have_prev = False
+            restarts += 1
+        prev = step
+        if have_prev:
+            for i in range(n):
+                dG[slot, i] = r[i] - g_prev[i]
+                dF[slot, i] = f[i] - f_prev[i]
+            filled = min(filled + 1, memory)
+            for j in range(filled):
+                s = 0.0
+                for i in range(n):
+                    s += dF[slot, i] * dF[j, i]
+                A[slot, j] = s
+                A[j, slot] = s
+            slot = (slot + 1) % memory
+        for i in range(n):
+            g_prev[i] = r[i]
+            f_prev[i] = f[i]
+        have_prev = True
+        if filled == 0:
+            continue
+        trace = 0.0
+        for j in range(filled):
+            trace += A[j, j]
+        if trace == 0.0:
+            continue
+        Ak = A[:filled, :filled].copy()
+        b = np.empty(filled)
+        for j in range(filled):
+            Ak[j, j] += 1e-12 * trace
+            s = 0.0
+            for i in range(n):
+                s += dF[j, i] * f[i]
+            b[j] = s
+        gamma, ok = _solve_small(Ak, b)
+        if not ok:
+            filled = 0
+            slot = 0
+            have_prev = False
+            restarts += 1
+            continue
+        for i in range(n):
+            s = r[i]
+            for j in range(filled):
+                s -= gamma[j] * dG[j, i]
+            x[i] = s
+        for a in range(n // m):
+            base = a * m
+            if m == 1:
+                r[base] = max(x[base], 0.0)
+            elif m == 2:
+                r[base], r[base + 1] = _project2(x[base], x[base + 1], mu[a])
+            else:
+                ra[0], ra[1], ra[2] = x[base], x[base + 1], x[base + 2]
+                y = _project(ra, mu[a])
+                r[base], r[base + 1], r[base + 2] = y[0], y[1], y[2]
+        _residual_velocity(indptr, indices, data, r, q, u)
+
+
+def _setup_csr(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
+               m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What the sweeps need from W's CSR arrays: its CSC arrays (:func:`_csr_to_csc`), the diagonal blocks
+    (:func:`_diagonal_blocks`) and, for m = 3, the prepared blocks (:func:`_prepare_all3`,
+    :func:`_mark_patterns3`; an empty (n_contacts, 0) array otherwise)."""
+    n = indptr.shape[0] - 1
+    cptr, rows, vals = _csr_to_csc(indptr, indices, data, n)
+    Wd = _diagonal_blocks(cptr, rows, vals, m)
+    if m == 3:
+        P = _prepare_all3(Wd)
+        _mark_patterns3(cptr, rows, P)
+    else:
+        P = np.zeros((n // m, 0))
+    return cptr, rows, vals, Wd, P
+
+
 def _solve_csr(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, q: np.ndarray, mu: np.ndarray, m: int,
                r: np.ndarray, reverse: bool, omega: float, tol: float, cap: int,
                check: int) -> tuple[int, float, float]:
     """The whole fixed-order NSGS solve from W's CSR arrays in one call, in place on ``r``: the error of the
     start first (``u = W r + q`` by rows; a start already within ``tol`` returns at once, without set-up),
-    then :func:`_csr_to_csc`, :func:`_diagonal_blocks`, :func:`_prepare_all3` and :func:`_mark_patterns3`
-    (m = 3) and :func:`_nsgs`.
+    then :func:`_setup_csr` and :func:`_nsgs`.
     Returns (sweeps, error, last max |dr|)."""
     n = q.shape[0]
     nc = n // m
@@ -824,13 +955,7 @@ def _solve_csr(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, q: np.
     err = _error(r, u, mu, m, q_norm)
     if err <= tol or cap <= 0:
         return 0, err, 0.0
-    cptr, rows, vals = _csr_to_csc(indptr, indices, data, n)
-    Wd = _diagonal_blocks(cptr, rows, vals, m)
-    if m == 3:
-        P = _prepare_all3(Wd)
-        _mark_patterns3(cptr, rows, P)
-    else:
-        P = np.zeros((nc, 0))
+    cptr, rows, vals, Wd, P = _setup_csr(indptr, indices, data, m)
     order = np.empty(nc, dtype=np.int64)
     for a in range(nc):
         order[a] = nc - 1 - a if reverse else a
@@ -952,16 +1077,17 @@ def _error(r: np.ndarray, u: np.ndarray, mu: np.ndarray, m: int, q_norm: float) 
     return np.sqrt(nf) / den if den > 0.0 else np.sqrt(nf)
 
 
-_KERNEL_NAMES = ("_ac_point3", "_project", "_project2", "_local_error2", "_local2", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_mark_patterns3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
+_KERNEL_NAMES = ("_ac_point3", "_project", "_project2", "_local_error2", "_local2", "_matvec", "_local_error", "_solve_small", "_solve3", "_local_error3", "_ac_residual3", "_ac_jacobian3", "_ac_newton3", "_prepare3", "_prepare_all3", "_mark_patterns3", "_stick3", "_slide_start3", "_fast3", "_sweep3", "_slide3", "_refine3", "_bracket3", "_scan3", "_search3", "_local_solve", "_sweep", "_sweeps", "_error", "_csr_to_csc", "_residual_velocity", "_nsgs", "_anderson", "_setup_csr", "_solve_csr", "_diagonal_blocks", "_alart_curnier")
 _PLAIN = Kernels(_sweep, _sweeps, _error, _diagonal_blocks, _alart_curnier, _local_solve, _prepare_all3, _csr_to_csc,
-                 _nsgs, _solve_csr, _sweep3, False)
+                 _nsgs, _solve_csr, _sweep3, _setup_csr, _anderson, False)
 _COMPILED: list[Kernels] = []
 
 
 def _compile() -> Kernels:
     ns = compile_namespace(globals(), _KERNEL_NAMES)
     return Kernels(ns["_sweep"], ns["_sweeps"], ns["_error"], ns["_diagonal_blocks"], ns["_alart_curnier"],
-                   ns["_local_solve"], ns["_prepare_all3"], ns["_csr_to_csc"], ns["_nsgs"], ns["_solve_csr"], ns["_sweep3"], True)
+                   ns["_local_solve"], ns["_prepare_all3"], ns["_csr_to_csc"], ns["_nsgs"], ns["_solve_csr"], ns["_sweep3"],
+                   ns["_setup_csr"], ns["_anderson"], True)
 
 
 def kernels(backend: str = "auto") -> Kernels:
@@ -989,6 +1115,13 @@ def _warm_up(k: Kernels) -> None:
     for itype in (np.int32, np.int64):  # scipy's CSR index types
         k.solve_csr(np.arange(4, dtype=itype), np.arange(3, dtype=itype), np.ones(3), np.array([-1.0, 1.0, 0.0]), mu,
                     3, np.zeros(3), False, 1.0, 1e-8, 10, 5)
+        c, rows, vals, Wd3, P3 = k.setup_csr(np.arange(4, dtype=itype), np.arange(3, dtype=itype), np.ones(3), 3)
+    k.sweep3(c, rows, vals, Wd3, P3, mu, np.zeros(3), np.array([-1.0, 1.0, 0.0]), order, 1.0)
+    for mm in (1, 2, 3):
+        c, rows, vals, Wdm, Pm = k.setup_csr(np.arange(mm + 1, dtype=np.int64), np.arange(mm, dtype=np.int64),
+                                             np.ones(mm), mm)
+        k.anderson(c, rows, vals, Wdm, Pm, -np.ones(mm), mu, np.zeros(mm), np.empty(mm), order, 1.0, 1e-8, 3, 1,
+                   1.0, 2, 0, np.zeros(4, dtype=np.int64), np.zeros(4))
     k.error(np.zeros(3), np.ones(3), mu, 3, 1.0)
 
 

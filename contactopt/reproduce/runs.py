@@ -76,15 +76,15 @@ class Sizes:
 
 SIZES: dict[str, Sizes] = {
     "small": Sizes(biaxial=500, uniaxial=200, shear=300, lattice=(60, 40), simple_shear=400, periods=4,
-                   bounds_sample=100, cd_tol=1e-4),
+                   bounds_sample=100),
     "paper": Sizes(biaxial=4000, uniaxial=4000, shear=3000, lattice=(150, 100), simple_shear=1000, periods=8,
-                   bounds_sample=100, cd_tol=1e-4),
+                   bounds_sample=100),
 }
-"""``small``: every figure in minutes on 2 cores (``reproduce all --size small`` in at most 15 min);
-``paper``: the paper's sizes (hours by contact dynamics; resumable). Both solve their contact-dynamics
-steps to 1e-4: the tolerance of LMGC90's runs, and below the paper's own precision (its weak forces are
-resolved down to 0.1 % of <N>, Sec. III); docs/contact.md measured the paper's protocol at 1e-4 against
-the engine's default 1e-6: a third more steps, a fifth of the sweeps, and a static packing."""
+"""``small``: every figure in minutes on 2 cores (``reproduce all --size small`` in at most 15 min is the
+target; docs/reproduce.md says what is missing); ``paper``: the paper's sizes (hours by contact dynamics;
+resumable). Both solve their contact-dynamics steps to the engine's 1e-6: at 1e-4 the stopping rule's
+force residual (1e-3 <N> on the worst particle) is out of reach of the step solutions, and the 3D runs
+never stop (docs/reproduce.md)."""
 
 
 @dataclass(frozen=True)
