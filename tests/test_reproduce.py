@@ -36,6 +36,7 @@ def test_row_verdicts_and_report_files(tmp_path: Path) -> None:
     md, js = write_report(rep, tmp_path)
     text = md.read_text()
     assert "**no** ([1.1, 1.7])" in text and "few contacts" in text and text == markdown(rep)
+    assert text.count("Analysis time of fig2:") == 1 and text.count("Total time, runs included:") == 1
     doc = json.loads(js.read_text())  # NaN must be null, not the invalid token NaN
     rows = doc["sections"][0]["rows"]
     assert [r["agrees"] for r in rows] == [True, False, None, None] and rows[3]["value"] is None

@@ -163,7 +163,8 @@ def markdown(report: Report) -> str:
             lines += [""] + [f"* {n}" for n in s.notes]
         if s.figures:
             lines += ["", "Figures: " + ", ".join(f"`{Path(f).name}`" for f in s.figures) + "."]
-        lines += ["", f"Time {s.seconds:.1f} s.", ""]
+        lines += ["", f"Analysis time of {s.figure}: {s.seconds:.1f} s (runs made beforehand are in the runs "
+                      "table).", ""]
     if report.runs:
         lines += ["## Runs", "",
                   "| run | engine | protocol | options | particles | contacts | status | steps | seconds |",
@@ -174,7 +175,7 @@ def markdown(report: Report) -> str:
                          f"{info.get('n_particles')} | {info.get('n_contacts')} | {info.get('status')} | "
                          f"{info.get('steps')} | {_num(info.get('seconds'), '.1f')} |")
         lines.append("")
-    lines += [f"Total time {report.seconds:.1f} s.", ""]
+    lines += [f"Total time, runs included: {report.seconds:.1f} s.", ""]
     return "\n".join(lines)
 
 
