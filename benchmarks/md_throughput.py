@@ -42,10 +42,11 @@ from __future__ import annotations
 
 import os
 
-for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
+import contextlib  # noqa: E402
 import copy  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
@@ -55,6 +56,7 @@ import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Callable, Iterator  # noqa: E402
 from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -108,25 +110,30 @@ def law() -> ContactLaw:
     return ContactLaw("linear", K_N, E_N, MU)
 
 
-def ours(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int) -> dict[str, float]:
-    """Time ``steps`` steps of contactopt's MD on the packing (after a warm-up)."""
-    dim = x.shape[1]
-    st = new_state(x, radii, law_pp=law(), density=DENSITY, box=(np.zeros(dim), box), periodic=[True] * dim,
-                   skin=0.2 * R, kernel="numba")
-    run(st, 50, progress_every=0)  # compile and settle
+def timed(st: MDState, steps: int) -> dict[str, float]:
+    """Time ``steps`` steps of ``st`` after 50 warm-up steps (compilation, settling)."""
+    run(st, 50, progress_every=0)
     rebuilds = st.n_rebuilds
     t0 = time.perf_counter()
     run(st, steps, progress_every=0)
     sec = time.perf_counter() - t0
-    n = x.shape[0]
-    z = 2.0 * np.count_nonzero(st.overlap > 0) / n
-    return {"n": n, "steps": steps, "seconds": sec, "per_step": sec / steps, "particle_steps_per_s": n * steps / sec,
-            "z": z, "rebuilds": st.n_rebuilds - rebuilds, "dt": st.dt}
+    return {"n": st.n, "steps": steps, "seconds": sec, "per_step": sec / steps,
+            "particle_steps_per_s": st.n * steps / sec, "z": 2.0 * np.count_nonzero(st.overlap > 0) / st.n,
+            "rebuilds": st.n_rebuilds - rebuilds, "dt": st.dt, "threads": st.threads}
 
 
-def lammps(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int, dt: float) -> dict[str, float] | None:
-    """Run the same packing in LAMMPS (gran/hooke/history); None if ``lmp`` is absent."""
-    exe = shutil.which("lmp") or shutil.which("lmp_serial")
+def ours(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int, threads: int = 1) -> dict[str, float]:
+    """Time ``steps`` steps of contactopt's MD on the lattice packing (after a warm-up)."""
+    dim = x.shape[1]
+    st = new_state(x, radii, law_pp=law(), density=DENSITY, box=(np.zeros(dim), box), periodic=[True] * dim,
+                   skin=0.2 * R, kernel="numba", threads=threads)
+    return timed(st, steps)
+
+
+def lattice_lammps(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int, dt: float,
+                   procs: int = 1) -> dict[str, float] | None:
+    """Run the lattice packing in LAMMPS (gran/hooke/history) on ``procs`` MPI ranks; None if ``lmp`` is absent."""
+    exe = lammps_exe()
     if exe is None:
         return None
     n, dim = x.shape
@@ -147,34 +154,23 @@ def lammps(x: np.ndarray, radii: np.ndarray, box: np.ndarray, steps: int, dt: fl
             zc = 0.0 if dim == 2 else x[k, 2]
             lines.append(f"{k + 1} 1 {2 * radii[k]:.17g} {rho:.17g} {x[k, 0]:.17g} {x[k, 1]:.17g} {zc:.17g}")
         data.write_text("\n".join(lines) + "\n")
-        script = Path(tmp) / "in.bench"
-        script.write_text("\n".join([
-            "units si", f"dimension {dim}", "atom_style sphere", "boundary p p p" if dim == 3 else "boundary p p p",
-            "comm_modify vel yes", f"read_data {data}",
-            f"pair_style gran/hooke/history {K_N!r} {2.0 / 7.0 * K_N!r} {gamma_n!r} {0.5 * gamma_n!r} {MU} 1",
-            "pair_coeff * *", f"neighbor {0.2 * R!r} bin", "neigh_modify delay 0 every 1 check yes",
-            "fix 1 all nve/sphere" + (" disc" if dim == 2 else ""),
-            *(["fix 2 all enforce2d"] if dim == 2 else []),
-            f"timestep {dt!r}", "thermo 0", "run 50", f"run {steps}",
-        ]) + "\n")
-        env = dict(os.environ, OMP_NUM_THREADS="1")
-        out = subprocess.run([exe, "-in", str(script), "-log", "none"], capture_output=True, text=True, env=env,
-                             cwd=tmp, timeout=3600)
-    if out.returncode != 0:
-        return {"error": (out.stdout + out.stderr)[-800:]}  # type: ignore[dict-item]
-    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms", out.stdout)
-    sec, nsteps, natoms = float(loops[-1][0]), int(loops[-1][1]), int(loops[-1][2])
-    return {"n": natoms, "steps": nsteps, "seconds": sec, "per_step": sec / nsteps,
-            "particle_steps_per_s": natoms * nsteps / sec}
+        styles = [f"pair_style gran/hooke/history {K_N!r} {2.0 / 7.0 * K_N!r} {gamma_n!r} {0.5 * gamma_n!r} {MU} 1",
+                  "pair_coeff * *"]
+        return run_lammps(exe, data, dim, "p p p", styles, 0.2 * R, dt, steps, procs)
 
 
 def lammps_exe() -> str | None:
     return shutil.which("lmp") or shutil.which("lmp_serial")
 
 
+def mpirun_exe() -> str | None:
+    return shutil.which("mpirun") or shutil.which("mpiexec")
+
+
 def run_lammps(exe: str, data: Path, dim: int, boundary: str, styles: list[str], skin: float, dt: float,
-               steps: int) -> dict[str, float]:
-    """Run ``steps`` steps (after 50) of the packing in ``data`` with the force styles ``styles``."""
+               steps: int, procs: int = 1) -> dict[str, float]:
+    """Run ``steps`` steps (after 50) of the packing in ``data`` with the force styles ``styles``, on ``procs``
+    MPI ranks (``mpirun -np procs``; an error row if mpirun is absent)."""
     script = data.parent / "in.bench"
     script.write_text("\n".join([
         "units si", f"dimension {dim}", "atom_style sphere", f"boundary {boundary}", "comm_modify vel yes",
@@ -183,14 +179,21 @@ def run_lammps(exe: str, data: Path, dim: int, boundary: str, styles: list[str],
         f"timestep {dt!r}", "thermo 0", "run 50", f"run {steps}",
     ]) + "\n")
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    out = subprocess.run([exe, "-in", str(script), "-log", "none"], capture_output=True, text=True, env=env,
-                         cwd=data.parent, timeout=3600)
+    cmd = [exe, "-in", str(script), "-log", "none"]
+    if procs > 1:
+        mpi = mpirun_exe()
+        if mpi is None:
+            return {"error": "mpirun absent"}  # type: ignore[dict-item]
+        # OpenMPI refuses root unless told; harmless elsewhere
+        env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+        cmd = [mpi, "-np", str(procs), *cmd]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=data.parent, timeout=3600)
     if out.returncode != 0:
         return {"error": (out.stdout + out.stderr)[-800:]}  # type: ignore[dict-item]
-    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on \d+ procs for (\d+) steps with (\d+) atoms", out.stdout)
-    sec, nsteps, natoms = float(loops[-1][0]), int(loops[-1][1]), int(loops[-1][2])
+    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", out.stdout)
+    sec, ranks, nsteps, natoms = float(loops[-1][0]), int(loops[-1][1]), int(loops[-1][2]), int(loops[-1][3])
     return {"n": natoms, "steps": nsteps, "seconds": sec, "per_step": sec / nsteps,
-            "particle_steps_per_s": natoms * nsteps / sec}
+            "particle_steps_per_s": natoms * nsteps / sec, "procs": ranks}
 
 
 def protocol_state(name: str, n: int, cache: Path) -> MDState:
@@ -224,13 +227,13 @@ def protocol_laws(name: str, law: str, final: MDState) -> tuple[ContactLaw, Cont
     return pp, pw
 
 
-def fresh_state(final: MDState, law_pp: ContactLaw, law_pw: ContactLaw) -> MDState:
+def fresh_state(final: MDState, law_pp: ContactLaw, law_pw: ContactLaw, threads: int = 1) -> MDState:
     """The packing of ``final`` with zero contact history, its walls fixed where they are."""
     walls = [PlaneWall(tuple(float(c) for c in p), tuple(float(c) for c in nrm), name=nm)
              for p, nrm, nm in zip(final.wall_points(), final.wall_normal, final.wall_names)]
     return new_state(final.x, final.radius, law_pp=law_pp, law_pw=law_pw, masses=final.mass, velocities=final.v,
                      spins=final.w, box=(final.box_lo, final.box_hi), periodic=final.periodic, walls=walls,
-                     kernel="numba")
+                     kernel="numba", threads=threads)
 
 
 def _tsuji_alpha(e: float) -> float:
@@ -287,16 +290,9 @@ def protocol_case(name: str, n: int, law: str, steps: int, repeats: int, cache: 
         write_lammps_data(to_network(base), data)
         boundary, styles = lammps_styles(base)
         for _ in range(repeats):
-            st = copy.deepcopy(base)
-            run(st, 50, progress_every=0)
-            t0 = time.perf_counter()
-            run(st, steps, progress_every=0)
-            sec = time.perf_counter() - t0
-            ours_rows.append({"n": st.n, "steps": steps, "seconds": sec, "per_step": sec / steps,
-                              "particle_steps_per_s": st.n * steps / sec, "rebuilds": st.n_rebuilds - 1,
-                              "z": 2.0 * np.count_nonzero(st.overlap > 0) / st.n, "dt": st.dt})
+            ours_rows.append(timed(copy.deepcopy(base), steps))
             if exe is not None:
-                peer_rows.append(run_lammps(exe, data, st.dim, boundary, styles, base.skin, base.dt, steps))
+                peer_rows.append(run_lammps(exe, data, base.dim, boundary, styles, base.skin, base.dt, steps))
     best = max(ours_rows, key=lambda r: float(r["particle_steps_per_s"]))
     entry: dict[str, object] = {"contactopt": best, "contactopt_all": [r["particle_steps_per_s"] for r in ours_rows],
                                 "law": base.law_pp.to_dict(), "lammps_styles": styles}
@@ -321,7 +317,7 @@ def lattice_cases(args: argparse.Namespace, results: dict[str, object]) -> None:
         rows, peers = [], []
         for _ in range(args.repeats):  # alternated, best of each
             rows.append(ours(x, radii, box, steps))
-            peers.append(None if args.no_lammps else lammps(x, radii, box, steps, rows[-1]["dt"]))
+            peers.append(None if args.no_lammps else lattice_lammps(x, radii, box, steps, rows[-1]["dt"]))
         row = max(rows, key=lambda r: r["particle_steps_per_s"])
         ok = [q for q in peers if q is not None and "error" not in q]
         peer = max(ok, key=lambda q: q["particle_steps_per_s"]) if ok else peers[0]
@@ -381,9 +377,78 @@ def protocol_cases(args: argparse.Namespace, results: dict[str, object]) -> None
     results["protocol_cases"] = rows
 
 
+def thread_packings(args: argparse.Namespace, exe: str | None, stack: contextlib.ExitStack) -> Iterator[
+        tuple[str, Callable[[int], dict[str, float]], Callable[[int, float], dict[str, float] | None]]]:
+    """(name, contactopt at T threads, LAMMPS on T ranks with time step dt) for each packing of the threads cases."""
+    for dim, n in ((3, 4000), (3, 32000), (2, 4000)):
+        x, radii, box = lattice(n, dim)
+        steps = max(100, int(args.steps * 4000 / x.shape[0]))
+        yield (f"lattice_{dim}d_{n}", lambda t, x=x, radii=radii, box=box, steps=steps: ours(x, radii, box, steps, t),
+               lambda t, dt, x=x, radii=radii, box=box, steps=steps:
+               None if exe is None else lattice_lammps(x, radii, box, steps, dt, t))
+    for name in args.protocols.split(","):
+        for n in args.sizes:
+            final = protocol_state(name, n, Path(args.cache))
+            laws = protocol_laws(name, "friction", final)
+            base = fresh_state(final, *laws)
+            steps = max(100, int(args.steps * 4000 / base.n))
+            data = Path(stack.enter_context(tempfile.TemporaryDirectory())) / "packing.data"
+            write_lammps_data(to_network(base), data)
+            boundary, styles = lammps_styles(base)
+            yield (f"{name}_{n}_friction",
+                   lambda t, final=final, laws=laws, steps=steps: timed(fresh_state(final, *laws, threads=t), steps),
+                   lambda t, dt, base=base, data=data, boundary=boundary, styles=styles, steps=steps:
+                   None if exe is None else run_lammps(exe, data, base.dim, boundary, styles, base.skin, dt, steps, t))
+
+
+def thread_cases(args: argparse.Namespace, results: dict[str, object]) -> None:
+    """contactopt at each of ``--thread-counts`` threads beside LAMMPS on as many MPI ranks, alternated
+    ``--repeats`` times; best of each, speed-ups against the first count."""
+    counts = [int(t) for t in args.thread_counts.split(",")]
+    exe = None if args.no_lammps else lammps_exe()
+    rows: dict[str, object] = {}
+    with contextlib.ExitStack() as stack:
+        for key, mine, peer in thread_packings(args, exe, stack):
+            ours_rows: dict[int, list[dict[str, float]]] = {t: [] for t in counts}
+            peer_rows: dict[int, list[dict[str, float]]] = {t: [] for t in counts}
+            for _ in range(args.repeats):
+                for t in counts:
+                    ours_rows[t].append(mine(t))
+                    q = peer(t, ours_rows[t][-1]["dt"])
+                    if q is not None:
+                        peer_rows[t].append(q)
+            best = {t: max(r["particle_steps_per_s"] for r in ours_rows[t]) for t in counts}
+            good = {t: [q["particle_steps_per_s"] for q in peer_rows[t] if "error" not in q] for t in counts}
+            entry: dict[str, object] = {"n": ours_rows[counts[0]][0]["n"]}
+            line = [f"{key:28s}"]
+            for t in counts:
+                row: dict[str, object] = {"contactopt": best[t], "contactopt_all": [r["particle_steps_per_s"]
+                                                                                    for r in ours_rows[t]],
+                                          "contactopt_speedup": best[t] / best[counts[0]]}
+                text = f"T={t}: contactopt {best[t]:.3g} (x{best[t] / best[counts[0]]:.2f})"
+                if good[t]:
+                    top = max(good[t])
+                    row.update(lammps=top, lammps_all=good[t], ratio_to_lammps=best[t] / top)
+                    text += f"  LAMMPS -np {t} {top:.3g}"
+                    if good[counts[0]]:
+                        row["lammps_speedup"] = top / max(good[counts[0]])
+                        text += f" (x{row['lammps_speedup']:.2f})"
+                    text += f"  ratio {best[t] / top:.2f}"
+                else:
+                    row["lammps"] = next((q for q in peer_rows[t] if "error" in q), "absent")
+                    text += "  LAMMPS " + ("failed" if peer_rows[t] else "absent")
+                entry[str(t)] = row
+                line.append(text)
+            rows[key] = entry
+            print(" | ".join(line), flush=True)
+    results["thread_cases"] = {"cores": os.cpu_count(), "cases": rows}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", default="lattice,protocol", help="comma-separated: lattice, protocol")
+    ap.add_argument("--cases", default="lattice,protocol", help="comma-separated: lattice, protocol, threads")
+    ap.add_argument("--thread-counts", default="1,2",
+                    help="threads cases: contactopt threads = LAMMPS MPI ranks, comma-separated, first the reference")
     ap.add_argument("--large", action="store_true", help="add N = 64000 and 128000 to the scaling sweep")
     ap.add_argument("--steps", type=int, default=2000, help="timed steps at N = 4000 (fewer at larger N)")
     ap.add_argument("--no-lammps", action="store_true", help="do not run LAMMPS even if it is installed")
@@ -397,8 +462,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     args.sizes = [int(v) for v in args.sizes.split(",")]
     chosen = set(args.cases.split(","))
-    if not chosen <= {"lattice", "protocol"}:
-        raise SystemExit(f"--cases: expected lattice and/or protocol, got {args.cases!r}")
+    if not chosen <= {"lattice", "protocol", "threads"}:
+        raise SystemExit(f"--cases: expected lattice, protocol and/or threads, got {args.cases!r}")
     out = Path(__file__).parent / "results" / "md_throughput.json"
     results: dict[str, object] = json.loads(out.read_text()) if out.exists() else {}
     results.update({"python": sys.version.split()[0], "threads": 1,
@@ -407,6 +472,8 @@ def main(argv: list[str] | None = None) -> int:
         lattice_cases(args, results)
     if "protocol" in chosen:
         protocol_cases(args, results)
+    if "threads" in chosen:
+        thread_cases(args, results)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(out, lambda fh: fh.write(json.dumps(results, indent=2) + "\n"))
     print(f"wrote {out}")

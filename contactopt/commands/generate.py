@@ -24,7 +24,10 @@ step solver, ``--dt`` the step (default ``d sqrt(rho / p) / 100``), and
 file, so every step is a benchmark problem (``contactopt solve`` does not read
 them; :func:`contactopt.read_fclib` and ``contactopt convert`` do).
 
-``--json`` prints one object with the keys ``protocol``, ``engine``, ``seed``,
+``--threads T`` runs the MD pair loop on T threads (bit-identical run to run at
+fixed T; :mod:`contactopt.md.kernels`, "Threads").
+
+``--json`` prints one object with the keys ``protocol``, ``engine``, ``seed``, ``threads``,
 ``status`` (static, max_steps, sheared, interrupted, stopped), ``steps``,
 ``static_check`` (``ke_ratio``, ``residual``, ``ke_met``, ``force_met``,
 ``ke_tol``, ``force_tol``, ``z`` and ``warning``: why a state that meets the rule is still no packing, or
@@ -61,6 +64,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dump-steps", default=None, metavar="DIR", help="cd: write step problems as FCLIB files")
     p.add_argument("--dump-every", type=int, default=1, metavar="K", help="cd: with --dump-steps, every K-th step")
     p.add_argument("--kernel", choices=["auto", "numba", "numpy"], default="auto")
+    p.add_argument("--threads", type=int, default=None,
+                   help="md: threads of the compiled pair loop (default 1, or the checkpoint's on --resume)")
     p.add_argument("--checkpoint", default=None, help="checkpoint file (.npz)")
     p.add_argument("--checkpoint-every", type=int, default=10000, help="steps between checkpoints")
     p.add_argument("--resume", action="store_true", help="continue from --checkpoint")
@@ -118,8 +123,8 @@ def run(args: argparse.Namespace) -> int:
     if args.engine != "cd" and (args.dump_steps or args.cd_tol is not None or args.cd_max_iter is not None
                                or args.dt is not None):
         raise OptionError("--dump-steps, --cd-tol, --cd-max-iter, --dt: only with --engine cd")
-    res = generate(proto, seed=args.seed, engine=args.engine, kernel=args.kernel, integrator=args.integrator,
-                   cd_method=args.cd_method, cd_tol=args.cd_tol, cd_max_iter=args.cd_max_iter, dt=args.dt,
+    res = generate(proto, seed=args.seed, engine=args.engine, kernel=args.kernel, threads=args.threads,
+                   integrator=args.integrator, cd_method=args.cd_method, cd_tol=args.cd_tol, cd_max_iter=args.cd_max_iter, dt=args.dt,
                    dump_steps=args.dump_steps, dump_every=args.dump_every,
                    checkpoint=args.checkpoint, checkpoint_every=args.checkpoint_every if args.checkpoint else 0,
                    resume=args.resume, callback=show if args.progress else None,
@@ -133,7 +138,8 @@ def run(args: argparse.Namespace) -> int:
     written = cio.write(res.network, out)
     net, chk = res.network, res.check
     summary = {
-        "protocol": args.protocol, "engine": args.engine, "seed": args.seed, "status": res.status,
+        "protocol": args.protocol, "engine": args.engine, "seed": args.seed,
+        "threads": res.state.threads, "status": res.status,
         "steps": res.state.step,
         "static_check": {"ke_ratio": chk.ke_ratio, "residual": chk.residual, "ke_met": chk.ke_met,
                          "force_met": chk.force_met, "ke_tol": chk.ke_tol, "force_tol": chk.force_tol,

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .contact_law import P_KN, P_KT, P_NORMAL, contact_forces
-from .kernels import compiled, cross_w, pair_forces_numpy, torque_of, use_numba
+from .kernels import compiled, cross_w, pair_forces_numpy, thread_buffers, torque_of, use_numba
 from .state import MDState
 
 __all__ = ["evaluate", "wall_geometry", "elastic_energy", "pair_stiffness"]
@@ -90,7 +90,14 @@ def evaluate(state: MDState) -> None:
 def _evaluate_compiled(state: MDState) -> None:
     """The compiled path of :func:`evaluate` (numba loops of :mod:`contactopt.md.kernels`)."""
     compiled("gravity")(state.force, state.torque, state.mass, state.gravity)
-    if state.pairs.shape[0]:
+    if state.pairs.shape[0] and state.threads > 1:
+        fbuf, tbuf = thread_buffers(state.threads, state.n, state.dim, state.torque.shape[1])
+        compiled("pair_par")(state.threads, state.x, state.v, state.w, state.radius, state.mass, state.pairs[:, 0],
+                             state.pairs[:, 1], state.xi, state.law_pp.params(), state.dt, state.box_lengths,
+                             state.periodic, state.le_offset, state.shear_rate * state.box_lengths[1],
+                             state.lees_edwards, state.force, state.torque, state.fn, state.ft, state.overlap, fbuf,
+                             tbuf)
+    elif state.pairs.shape[0]:
         compiled("pair")(state.x, state.v, state.w, state.radius, state.mass, state.pairs[:, 0], state.pairs[:, 1],
                          state.xi, state.law_pp.params(), state.dt, state.box_lengths, state.periodic,
                          state.le_offset, state.shear_rate * state.box_lengths[1], state.lees_edwards, state.force,

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .forces import evaluate
-from .kernels import compiled, use_numba
+from .kernels import compiled, thread_buffers, use_numba
 from .neighbors import needs_rebuild, rebuild
 from .state import WALL_KINDS, MDState
 
@@ -37,6 +37,7 @@ __all__ = ["step", "advance", "init_integrator", "GEAR_CORRECTOR"]
 GEAR_CORRECTOR = np.array([3.0 / 20.0, 251.0 / 360.0, 1.0, 11.0 / 18.0, 1.0 / 6.0, 1.0 / 60.0])
 _DRIVEN = WALL_KINDS.index("driven")
 _LOADED = WALL_KINDS.index("loaded")
+_NO_BUFFER = np.zeros((0, 0, 0))  # the block's thread buffers when it runs on one thread
 
 
 def _wall_acceleration(state: MDState) -> NDArray[np.float64]:
@@ -198,6 +199,8 @@ def advance(state: MDState, n_steps: int) -> None:
             done += 1
             continue
         time = np.array([state.time])
+        fbuf, tbuf = thread_buffers(state.threads, state.n, state.dim, state.w.shape[1]) if state.threads > 1 \
+            else (_NO_BUFFER, _NO_BUFFER)
         k, stopped = compiled("verlet_block")(
             n_steps - done, time, state.x, state.v, state.w, state.radius, state.mass, state.inertia, state.gravity,
             state.pairs[:, 0], state.pairs[:, 1], state.xi, state.law_pp.params(), state.dt, state.box_lengths,
@@ -205,7 +208,8 @@ def advance(state: MDState, n_steps: int) -> None:
             state.le_ref, state.wall_pairs[:, 0], state.wall_pairs[:, 1], state.wall_xi, state.law_pw.params(),
             state.wall_normal, state.wall_point0, state.wall_s, state.wall_s_ref, state.wall_v, state.wall_kind,
             state.wall_drive_v, state.wall_load, state.wall_mass, state.wall_drag, state.cyl_point, state.cyl_axis,
-            state.cyl_radius, state.wall_force, state.wall_fn, state.wall_ft, state.wall_overlap, state.wall_nrm)
+            state.cyl_radius, state.wall_force, state.wall_fn, state.wall_ft, state.wall_overlap, state.wall_nrm,
+            state.threads, fbuf, tbuf)
         state.time = float(time[0])
         state.step += k
         state.phase_step += k

@@ -27,6 +27,21 @@ second half kick of particles and walls, ``time += dt``. It stops right after
 the drift when the skin test asks for a new list (the caller rebuilds it and
 finishes that step), so that a run by blocks is bit-identical to a run step by
 step (``tests/test_md_block.py``). Lees--Edwards runs are not run by blocks.
+
+Threads (``MDState.threads`` = T > 1, compiled kernel only): ``pair_par``
+splits the pair list into T equal blocks of consecutive pairs run by numba's
+``prange``; block 0 accumulates its forces and torques into the particles',
+block ``b > 0`` into its own buffer, then every particle adds the T - 1
+buffers in block order. The sum
+order depends on T only, not on which thread ran which block, so a run at a
+fixed T is bit-identical run to run (and by blocks or step by step) on any
+machine: T above numba's ``NUMBA_NUM_THREADS`` (by default the cores) runs
+its T blocks on that many threads, with T buffers of ``n`` forces; results
+at different T differ by round-off (one evaluation: below 1e-13 of the
+largest force, measured 1e-15 in 2D and 1e-14 in 3D; ``tests/test_md_threads.py``),
+after which trajectories diverge chaotically. In ``verlet_block`` the half
+kicks, the drift and the force reset also run over the particles in threads
+(element by element, so bit-identical to the serial loops); walls stay serial.
 """
 
 from __future__ import annotations
@@ -40,8 +55,13 @@ from numpy.typing import NDArray
 
 from .contact_law import P_DAMP, P_GT, P_KN, P_KT, P_MU, P_NORMAL, P_TANG, contact_forces
 
+try:
+    from numba import prange
+except ImportError:  # without numba the loops are never called compiled; prange is then plain range
+    prange = range  # type: ignore[misc,assignment]
+
 __all__ = ["KERNELS", "pair_geometry", "pair_forces_numpy", "pair_forces_numba", "numba_available", "get_kernel",
-           "compiled", "use_numba"]
+           "compiled", "use_numba", "check_threads", "thread_buffers"]
 
 KERNELS = ("auto", "numba", "numpy")
 
@@ -145,7 +165,9 @@ def pair_forces_numpy(
         torque[:, a] += np.bincount(pj, weights=tj[:, a], minlength=n_p) + np.bincount(pi, weights=ti[:, a], minlength=n_p)
 
 
-def _pair_forces_loop(
+def _pair_range_loop(
+    a0: int,
+    a1: int,
     x: NDArray[np.float64],
     v: NDArray[np.float64],
     w: NDArray[np.float64],
@@ -183,7 +205,7 @@ def _pair_forces_loop(
     px = periodic[0] and not lees_edwards
     py = periodic[1] and not lees_edwards
     pz = d3 and periodic[2]
-    for a in range(pi.shape[0]):
+    for a in range(a0, a1):
         i = pi[a]
         j = pj[a]
         dx = x[j, 0] - x[i, 0]
@@ -336,6 +358,89 @@ def _pair_forces_loop(
         else:
             torque[j, 0] += ljx * fy - ljy * fx
             torque[i, 0] -= lix * fy - liy * fx
+
+
+def _pair_forces_loop(
+    x: NDArray[np.float64],
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    pi: NDArray[np.int64],
+    pj: NDArray[np.int64],
+    xi: NDArray[np.float64],
+    params: NDArray[np.float64],
+    dt: float,
+    box_l: NDArray[np.float64],
+    periodic: NDArray[np.bool_],
+    le_offset: float,
+    le_velocity: float,
+    lees_edwards: bool,
+    force: NDArray[np.float64],
+    torque: NDArray[np.float64],
+    fn_out: NDArray[np.float64],
+    ft_out: NDArray[np.float64],
+    overlap_out: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled by numba
+    """All pairs of the list in order, accumulated into ``force`` and ``torque`` (the serial kernel)."""
+    _pair_range_jit(0, pi.shape[0], x, v, w, radius, mass, pi, pj, xi, params, dt, box_l, periodic, le_offset,
+                    le_velocity, lees_edwards, force, torque, fn_out, ft_out, overlap_out)
+
+
+def _pair_forces_par_loop(
+    n_blocks: int,
+    x: NDArray[np.float64],
+    v: NDArray[np.float64],
+    w: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    pi: NDArray[np.int64],
+    pj: NDArray[np.int64],
+    xi: NDArray[np.float64],
+    params: NDArray[np.float64],
+    dt: float,
+    box_l: NDArray[np.float64],
+    periodic: NDArray[np.bool_],
+    le_offset: float,
+    le_velocity: float,
+    lees_edwards: bool,
+    force: NDArray[np.float64],
+    torque: NDArray[np.float64],
+    fn_out: NDArray[np.float64],
+    ft_out: NDArray[np.float64],
+    overlap_out: NDArray[np.float64],
+    fbuf: NDArray[np.float64],
+    tbuf: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled by numba with parallel=True
+    """The pair loop in ``n_blocks`` threads (module docstring, "Threads").
+
+    Block ``b`` takes the pairs ``[b P / n_blocks, (b + 1) P / n_blocks)``;
+    block 0 accumulates into ``force`` and ``torque``, block ``b > 0`` into
+    its own buffers ``fbuf[b - 1]``, ``tbuf[b - 1]``; then every particle adds
+    the buffers in block order. Which thread runs which block does not
+    matter, so the result depends on ``n_blocks`` only.
+    """
+    n_p = pi.shape[0]
+    for b in prange(n_blocks):
+        fb = force if b == 0 else fbuf[b - 1]
+        tb = torque if b == 0 else tbuf[b - 1]
+        if b > 0:
+            fb[:] = 0.0
+            tb[:] = 0.0
+        _pair_range_jit(b * n_p // n_blocks, (b + 1) * n_p // n_blocks, x, v, w, radius, mass, pi, pj, xi, params,
+                        dt, box_l, periodic, le_offset, le_velocity, lees_edwards, fb, tb, fn_out, ft_out,
+                        overlap_out)
+    for i in prange(force.shape[0]):
+        for k in range(force.shape[1]):
+            s = force[i, k]
+            for b in range(n_blocks - 1):
+                s += fbuf[b, i, k]
+            force[i, k] = s
+        for k in range(torque.shape[1]):
+            s = torque[i, k]
+            for b in range(n_blocks - 1):
+                s += tbuf[b, i, k]
+            torque[i, k] = s
 
 
 def _wall_forces_loop(
@@ -522,7 +627,7 @@ def _drift_loop(
     d = x.shape[1]
     nr = w.shape[1]
     worst = 0.0
-    for i in range(x.shape[0]):
+    for i in prange(x.shape[0]):
         s = 0.0
         for k in range(d):
             v[i, k] += h * force[i, k] / mass[i]
@@ -531,8 +636,7 @@ def _drift_loop(
             s += e * e
         for k in range(nr):
             w[i, k] += h * torque[i, k] / inertia[i]
-        if s > worst:
-            worst = s
+        worst = max(worst, s)
     return worst
 
 
@@ -547,7 +651,7 @@ def _kick_loop(
 ) -> None:  # pragma: no cover - compiled by numba
     """Second half kick of velocity Verlet."""
     h = 0.5 * dt
-    for i in range(v.shape[0]):
+    for i in prange(v.shape[0]):
         for k in range(v.shape[1]):
             v[i, k] += h * force[i, k] / mass[i]
         for k in range(w.shape[1]):
@@ -583,7 +687,7 @@ def _walls_second_loop(kind: NDArray[np.int64], v: NDArray[np.float64], load: ND
 def _gravity_loop(force: NDArray[np.float64], torque: NDArray[np.float64], mass: NDArray[np.float64],
                   gravity: NDArray[np.float64]) -> None:  # pragma: no cover - compiled by numba
     """Reset forces to ``m g`` and torques to zero."""
-    for i in range(force.shape[0]):
+    for i in prange(force.shape[0]):
         for k in range(force.shape[1]):
             force[i, k] = mass[i] * gravity[k]
         for k in range(torque.shape[1]):
@@ -758,6 +862,9 @@ def _verlet_block_loop(
     wall_ft: NDArray[np.float64],
     wall_overlap: NDArray[np.float64],
     wall_nrm: NDArray[np.float64],
+    n_blocks: int,
+    fbuf: NDArray[np.float64],
+    tbuf: NDArray[np.float64],
 ) -> tuple[int, bool]:  # pragma: no cover - compiled by numba
     """A block of velocity-Verlet steps (module docstring); returns (steps completed, stopped for a rebuild).
 
@@ -769,7 +876,10 @@ def _verlet_block_loop(
     d = x.shape[1]
     points = np.empty((n_w, d))
     for s in range(n_steps):
-        d_max2 = _drift_jit(x, v, w, force, torque, mass, inertia, dt, x_ref)
+        if n_blocks > 1:
+            d_max2 = _drift_par_jit(x, v, w, force, torque, mass, inertia, dt, x_ref)
+        else:
+            d_max2 = _drift_jit(x, v, w, force, torque, mass, inertia, dt, x_ref)
         if n_w > 0:
             _walls_first_jit(wall_kind, wall_s, wall_v, wall_drive_v, wall_load, wall_force, wall_drag, wall_mass, dt)
         d_max = math.sqrt(d_max2)
@@ -778,8 +888,14 @@ def _verlet_block_loop(
             ws = max(ws, abs(wall_s[k] - wall_s_ref[k]))
         if 2.0 * d_max + abs(le_ref) >= skin or d_max + ws >= skin:
             return s, True
-        _gravity_jit(force, torque, mass, gravity_acc)
-        if pi.shape[0]:
+        if n_blocks > 1:
+            _gravity_par_jit(force, torque, mass, gravity_acc)
+        else:
+            _gravity_jit(force, torque, mass, gravity_acc)
+        if pi.shape[0] and n_blocks > 1:
+            _pair_par_jit(n_blocks, x, v, w, radius, mass, pi, pj, xi, params_pp, dt, box_l, periodic, 0.0, 0.0,
+                          False, force, torque, fn, ft, overlap, fbuf, tbuf)
+        elif pi.shape[0]:
             _pair_jit(x, v, w, radius, mass, pi, pj, xi, params_pp, dt, box_l, periodic, 0.0, 0.0, False, force,
                       torque, fn, ft, overlap)
         if wk.shape[0]:
@@ -791,20 +907,28 @@ def _verlet_block_loop(
         else:
             for k in range(n_w):
                 wall_force[k] = 0.0
-        _kick_jit(v, w, force, torque, mass, inertia, dt)
+        if n_blocks > 1:
+            _kick_par_jit(v, w, force, torque, mass, inertia, dt)
+        else:
+            _kick_jit(v, w, force, torque, mass, inertia, dt)
         if n_w > 0:
             _walls_second_jit(wall_kind, wall_v, wall_load, wall_force, wall_drag, wall_mass, dt)
         time[0] += dt
     return n_steps, False
 
 
-_LOOPS: dict[str, Callable[..., Any]] = {"pair": _pair_forces_loop, "wall": _wall_forces_loop, "drift": _drift_loop, "kick": _kick_loop,
+_LOOPS: dict[str, Callable[..., Any]] = {"pair_range": _pair_range_loop, "pair": _pair_forces_loop, "wall": _wall_forces_loop, "drift": _drift_loop, "kick": _kick_loop,
           "gravity": _gravity_loop, "walls_first": _walls_first_loop, "walls_second": _walls_second_loop,
           "cell_pairs": _cell_pairs_loop}
 _COMPILED: dict[str, Callable[..., Any]] = {}
 # what _verlet_block_loop calls: the compiled loops once compile_all has run (numba resolves them when it
 # compiles the block; the block lives in this file so that numba's cache of it expires with the loops')
+_pair_range_jit: Callable[..., Any] = _pair_range_loop
 _pair_jit: Callable[..., Any] = _pair_forces_loop
+_pair_par_jit: Callable[..., Any] = _pair_forces_par_loop
+_drift_par_jit: Callable[..., Any] = _drift_loop
+_kick_par_jit: Callable[..., Any] = _kick_loop
+_gravity_par_jit: Callable[..., Any] = _gravity_loop
 _wall_jit: Callable[..., Any] = _wall_forces_loop
 _drift_jit: Callable[..., Any] = _drift_loop
 _kick_jit: Callable[..., Any] = _kick_loop
@@ -814,7 +938,7 @@ _walls_second_jit: Callable[..., Any] = _walls_second_loop
 
 
 def compiled(name: str) -> Callable[..., Any]:
-    """The numba-compiled loop ``name`` (``"pair"``, ``"wall"``, ``"drift"``, ``"kick"``, ``"gravity"``,
+    """The numba-compiled loop ``name`` (``"pair"``, ``"pair_par"``, ``"wall"``, ``"drift"``, ``"kick"``, ``"gravity"``,
     ``"walls_first"``, ``"walls_second"``, ``"cell_pairs"``, ``"verlet_block"``).
 
     Compiled on first use with ``numba.njit(cache=True, nogil=True)`` and no
@@ -826,11 +950,47 @@ def compiled(name: str) -> Callable[..., Any]:
         jit: Any = numba.njit(cache=True, nogil=True)
         for key, loop in _LOOPS.items():
             _COMPILED[key] = jit(loop)
+        par: Any = numba.njit(cache=True, nogil=True, parallel=True)
+        _COMPILED["pair_par"] = par(_pair_forces_par_loop)
+        for key in ("drift", "kick", "gravity"):  # the same loops, their prange over particles in threads;
+            # not cached: numba's cache keys a function by its source, so a cached parallel copy would take
+            # the serial copy's entry (and the serial path would run in threads); verlet_block, which calls
+            # them, is cached with them compiled in
+            _COMPILED[f"{key}_par"] = numba.njit(nogil=True, parallel=True)(_LOOPS[key])
         g = globals()
-        for key in ("pair", "wall", "drift", "kick", "gravity", "walls_first", "walls_second"):
+        for key in ("pair_range", "pair", "pair_par", "wall", "drift", "kick", "gravity", "drift_par", "kick_par",
+                    "gravity_par", "walls_first", "walls_second"):
             g[f"_{key}_jit"] = _COMPILED[key]
         _COMPILED["verlet_block"] = jit(_verlet_block_loop)
     return _COMPILED[name]
+
+
+def check_threads(threads: int, kernel: str) -> int:
+    """``threads`` as an int after checking it against ``kernel``.
+
+    Raises
+    ------
+    OptionError
+        If ``threads`` is not an integer >= 1, or is above 1 with a kernel
+        that is not compiled (``"numpy"``, or ``"auto"`` without numba).
+    """
+    from ..errors import OptionError
+
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise OptionError(f"threads: expected an integer >= 1, got {threads!r}")
+    if threads > 1 and not use_numba(kernel):
+        raise OptionError(f"threads: {threads} threads need the compiled kernel; kernel {kernel!r} runs numpy "
+                          "(install numba, or use kernel 'numba' or 'auto')")
+    return int(threads)
+
+
+def thread_buffers(threads: int, n: int, d: int, nr: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The force ``(T - 1, n, d)`` and torque ``(T - 1, n, nr)`` buffers of blocks 1 to T - 1 of ``pair_par``
+    (module docstring, "Threads"), with numba set to ``min(T, NUMBA_NUM_THREADS)`` threads."""
+    import numba
+
+    numba.set_num_threads(min(threads, int(numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+    return np.zeros((threads - 1, n, d)), np.zeros((threads - 1, n, nr))
 
 
 def pair_forces_numba(*args: Any) -> None:

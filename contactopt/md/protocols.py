@@ -44,6 +44,7 @@ from .boundaries import CylinderWall, PlaneWall, set_wall, wall_index
 from .contact_law import ContactLaw
 from .equilibrium import STATIC_FORCE_TOL, STATIC_KE_TOL, StaticCheck, static_check
 from .export import LE_EXPORT_TOL, to_network
+from .kernels import check_threads
 from .simulation import Progress, new_state, run
 from .state import MDState, load_checkpoint
 
@@ -646,6 +647,7 @@ def generate(
     *,
     engine: str = "md",
     kernel: str = "auto",
+    threads: int | None = None,
     integrator: str = "verlet",
     cd_method: str = "nsgs",
     cd_tol: float | None = None,
@@ -681,6 +683,10 @@ def generate(
         stopping rule; not :class:`SimpleShear`).
     kernel, integrator
         See :func:`contactopt.md.simulation.new_state` (MD only).
+    threads : int, optional
+        Threads of the compiled pair loop (MD only; :mod:`contactopt.md.kernels`,
+        "Threads"); default 1, or on ``resume`` the count the checkpoint was
+        written with (the continuation is bit-identical only at that count).
     cd_method, cd_tol, cd_theta, cd_max_iter, cd_e_n
         Contact dynamics: the step solver (:func:`contactopt.contact.solve_contact`), its
         tolerance (Siconos error; default ``CD_TOL`` of :mod:`contactopt.md.state`), theta of
@@ -754,6 +760,10 @@ def generate(
                 if not (math.isfinite(dt) and dt > 0):
                     raise OptionError(f"dt: must be a positive number, got {dt}")
                 state.dt = float(dt)
+    if threads is not None:
+        if engine == "cd" and threads != 1:
+            raise OptionError("threads: the cd engine has no threaded loop; threads is for md")
+        state.threads = check_threads(threads, state.kernel)
     if dt is not None and engine != "cd":
         raise OptionError("dt: the MD step comes from the contact time (contactopt.md.simulation); dt is for cd")
     if dump_steps is not None:

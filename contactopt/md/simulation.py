@@ -38,7 +38,7 @@ from .boundaries import CylinderWall, PlaneWall, install_walls
 from .contact_law import ContactLaw, contact_time
 from .forces import elastic_energy
 from .integrators import advance, init_integrator
-from .kernels import KERNELS
+from .kernels import KERNELS, check_threads
 from .state import MDState, save_checkpoint
 
 __all__ = [
@@ -114,6 +114,7 @@ def new_state(
     integrator: str = "verlet",
     skin: float | None = None,
     kernel: str = "auto",
+    threads: int = 1,
     meta: dict[str, Any] | None = None,
 ) -> MDState:
     """A ready-to-run MD state (forces evaluated, Verlet list built).
@@ -147,6 +148,10 @@ def new_state(
     skin : float, optional
         Verlet skin (length); default ``DEFAULT_SKIN`` times the mean radius.
     kernel : {"auto", "numba", "numpy"}
+    threads : int
+        Threads of the compiled pair loop (:mod:`contactopt.md.kernels`,
+        "Threads"); a run is bit-identical run to run at a fixed count, and
+        differs by round-off from the serial one (``threads=1``).
     meta : dict, optional
 
     Raises
@@ -181,12 +186,13 @@ def new_state(
         raise OptionError("shear_rate: Lees-Edwards shear needs axes 0 and 1 periodic")
     if kernel not in KERNELS:
         raise OptionError(f"kernel: unknown kernel {kernel!r}; expected one of {KERNELS}")
+    threads = check_threads(threads, kernel)
     g = np.zeros(d) if gravity is None else np.array(gravity, dtype=float)
     state = MDState(
         x=x, v=v, w=w, radius=rad, mass=m, inertia=inertia, law_pp=law_pp, law_pw=law_pw or law_pp,
         dt=1.0, box_lo=lo, box_hi=hi, periodic=per, integrator=integrator,
         skin=DEFAULT_SKIN * float(rad.mean()) if skin is None else float(skin), kernel=kernel,
-        gravity=g, shear_rate=float(shear_rate), meta=dict(meta or {}),
+        threads=threads, gravity=g, shear_rate=float(shear_rate), meta=dict(meta or {}),
         xi=np.zeros((0, d)), wall_xi=np.zeros((0, d)),
     )
     install_walls(state, walls, cylinder)

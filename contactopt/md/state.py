@@ -94,6 +94,9 @@ class MDState:
     le_ref : Lees--Edwards offset accumulated since the last rebuild.
     law_pp, law_pw : ContactLaw
     dt : float, integrator : str, skin : float, kernel : str
+    threads : int
+        Threads of the compiled pair loop (:mod:`contactopt.md.kernels`,
+        "Threads"); 1 runs the serial kernel.
     time : float, step : int
     phase : str, phase_step : int
         Protocol bookkeeping (which phase, steps done in it).
@@ -126,6 +129,7 @@ class MDState:
     integrator: str = "verlet"
     skin: float = 0.0
     kernel: str = "auto"
+    threads: int = 1
     force: NDArray[np.float64] = _f()
     torque: NDArray[np.float64] = _f()
     gear_x: NDArray[np.float64] | None = None
@@ -214,7 +218,7 @@ class MDState:
         return np.sum(self.mass[:, None] * self.v, axis=0)
 
 
-_SCALARS = ("dt", "integrator", "skin", "kernel", "cyl_radius", "shear_rate", "le_offset", "le_ref", "time",
+_SCALARS = ("dt", "integrator", "skin", "kernel", "threads", "cyl_radius", "shear_rate", "le_offset", "le_ref", "time",
             "step", "n_rebuilds", "phase", "phase_step", "cd_theta", "cd_method", "cd_tol", "cd_max_iter",
             "cd_e_n")
 _SPECIAL = ("law_pp", "law_pw", "wall_names", "meta", "gear_x", "gear_phi", "gear_wall", "cd_last") + _SCALARS
