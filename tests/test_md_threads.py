@@ -120,3 +120,14 @@ def test_cli_runs_threads_and_reports_them(tmp_path, capsys):
     assert code == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["threads"] == 2 and summary["network"]["n_contacts"] > 0
+
+
+@needs_numba
+def test_parallel_copies_of_shared_loops_are_not_cached():
+    # numba keys its cache by source: a cached parallel copy of drift/kick/gravity would take the serial
+    # copy's entry, and the next process would run the serial path in threads (measured: 5-100x slower)
+    from contactopt.md.kernels import compiled
+
+    for name in ("drift", "kick", "gravity"):
+        assert type(compiled(f"{name}_par")._cache).__name__ == "NullCache", name
+        assert type(compiled(name)._cache).__name__ != "NullCache", name
