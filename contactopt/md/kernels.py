@@ -10,7 +10,11 @@ Minimum image (box lengths ``L``, periodic flags ``p``): with Lees--Edwards
 (flow along axis 0, gradient along axis 1, image offset ``s`` and image
 velocity ``V = gamma_dot L_1``), ``k = round(dx_1 / L_1)``, ``dx_0 -= k s``,
 ``dx_1 -= k L_1``, ``du_0 -= k V``; then ``dx_a -= L_a round(dx_a / L_a)`` in
-the other periodic directions.
+the other periodic directions. Without Lees--Edwards the compiled loop takes
+that image by one shift, ``dx_a -= L_a`` if ``dx_a > L_a / 2`` and ``+= L_a``
+if ``dx_a < -L_a / 2``: positions are wrapped into the box at every rebuild
+and move less than the skin between two, so ``|dx_a| < 3 L_a / 2`` and the
+shift equals the rounding, without its division (14 % of the 3D pair loop).
 
 Lever arms: ``l_i = (R_i - delta/2) n``, ``l_j = -(R_j - delta/2) n`` (contact
 point dividing the overlap equally); ``u = v_j + w_j x l_j - v_i - w_i x l_i``;
@@ -204,6 +208,9 @@ def _pair_range_loop(
     px = periodic[0] and not lees_edwards
     py = periodic[1] and not lees_edwards
     pz = d3 and periodic[2]
+    hx = 0.5 * lx
+    hy = 0.5 * ly
+    hz = 0.5 * lz
     for a in range(a0, a1):
         i = pi[a]
         j = pj[a]
@@ -219,11 +226,20 @@ def _pair_range_loop(
             if periodic[0]:
                 dx -= lx * np.rint(dx / lx)
         if px:
-            dx -= lx * np.rint(dx / lx)
+            if dx > hx:
+                dx -= lx
+            elif dx < -hx:
+                dx += lx
         if py:
-            dy -= ly * np.rint(dy / ly)
+            if dy > hy:
+                dy -= ly
+            elif dy < -hy:
+                dy += ly
         if pz:
-            dz -= lz * np.rint(dz / lz)
+            if dz > hz:
+                dz -= lz
+            elif dz < -hz:
+                dz += lz
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
         ri = radius[i]
         rj = radius[j]
@@ -300,13 +316,13 @@ def _pair_range_loop(
             ox = xi[a, 0]
             oy = xi[a, 1]
             oz = xi[a, 2] if d3 else 0.0
-            old_len = math.sqrt(ox * ox + oy * oy + oz * oz)
+            old2 = ox * ox + oy * oy + oz * oz
             xn = ox * nx + oy * ny + oz * nz
             xsx = ox - xn * nx
             xsy = oy - xn * ny
             xsz = oz - xn * nz
-            new_len = math.sqrt(xsx * xsx + xsy * xsy + xsz * xsz)
-            scale = old_len / new_len if new_len > 0.0 else 0.0
+            new2 = xsx * xsx + xsy * xsy + xsz * xsz
+            scale = math.sqrt(old2 / new2) if new2 > 0.0 else 0.0  # one root: the divider bounds this loop
             gt = gtr * c
             xsx = xsx * scale + utx * dt
             xsy = xsy * scale + uty * dt
@@ -314,9 +330,9 @@ def _pair_range_loop(
             ftx = -kt * xsx - gt * utx
             fty = -kt * xsy - gt * uty
             ftz = -kt * xsz - gt * utz
-            mag = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
-            if mag > cap:
-                ratio = cap / mag
+            mag2 = ftx * ftx + fty * fty + ftz * ftz
+            if mag2 > cap * cap:
+                ratio = cap / math.sqrt(mag2)
                 ftx = ftx * ratio
                 fty = fty * ratio
                 ftz = ftz * ratio
