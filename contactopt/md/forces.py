@@ -96,12 +96,12 @@ def _evaluate_compiled(state: MDState) -> None:
                              state.pairs[:, 1], state.xi, state.law_pp.params(), state.dt, state.box_lengths,
                              state.periodic, state.le_offset, state.shear_rate * state.box_lengths[1],
                              state.lees_edwards, state.force, state.torque, state.fn, state.ft, state.overlap, fbuf,
-                             tbuf)
+                             tbuf, True)
     elif state.pairs.shape[0]:
         compiled("pair")(state.x, state.v, state.w, state.radius, state.mass, state.pairs[:, 0], state.pairs[:, 1],
                          state.xi, state.law_pp.params(), state.dt, state.box_lengths, state.periodic,
                          state.le_offset, state.shear_rate * state.box_lengths[1], state.lees_edwards, state.force,
-                         state.torque, state.fn, state.ft, state.overlap)
+                         state.torque, state.fn, state.ft, state.overlap, True)
     if state.wall_pairs.shape[0]:
         compiled("wall")(state.x, state.v, state.w, state.radius, state.mass, state.wall_pairs[:, 0],
                          state.wall_pairs[:, 1], state.wall_xi, state.law_pw.params(), state.dt, state.wall_normal,

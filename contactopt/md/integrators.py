@@ -229,7 +229,16 @@ def advance(state: MDState, n_steps: int) -> None:
 
 
 def step(state: MDState) -> None:
-    """Advance ``state`` by one time step with its integrator (module docstring)."""
+    """Advance ``state`` by one time step with its integrator (module docstring).
+
+    Where :func:`advance` runs compiled blocks, this is a block of one step,
+    so that stepping one by one repeats :func:`advance` bit for bit (the
+    force loop inlined into the block is fused differently by the compiler
+    than the same loop called alone, which changes the last bit).
+    """
+    if state.integrator == "verlet" and _blocks_apply(state):
+        advance(state, 1)  # counts the step and its time itself
+        return
     if state.integrator == "verlet":
         _verlet(state)
     elif state.integrator == "gear":

@@ -29,8 +29,9 @@ drift, first half of the wall update, the skin test of
 :func:`contactopt.md.neighbors.needs_rebuild`, gravity, pair and wall forces,
 second half kick of particles and walls, ``time += dt``. It stops right after
 the drift when the skin test asks for a new list (the caller rebuilds it and
-finishes that step), so that a run by blocks is bit-identical to a run step by
-step (``tests/test_md_block.py``). Lees--Edwards runs are not run by blocks.
+finishes that step); :func:`contactopt.md.integrators.step` runs a block of
+one step, so that a run by blocks is bit-identical to a run step by step
+(``tests/test_md_block.py``). Lees--Edwards runs are not run by blocks.
 
 Threads (``MDState.threads`` = T > 1, compiled kernel only): ``pair_par``
 splits the pair list into T equal blocks of consecutive pairs run by numba's
@@ -38,7 +39,7 @@ splits the pair list into T equal blocks of consecutive pairs run by numba's
 block ``b > 0`` into its own buffer, then every particle adds the T - 1
 buffers in block order. The sum order depends on T only, not on which thread
 ran which block, so a run at a fixed T is bit-identical run to run (and by
-blocks or step by step) on any machine: T above numba's ``NUMBA_NUM_THREADS``
+blocks or step by step) on a given machine (see :func:`compiled`): T above numba's ``NUMBA_NUM_THREADS``
 (by default the cores) runs its T blocks on that many threads. Results at
 different T differ by round-off (one evaluation: below 1e-13 of the largest
 force, measured 1e-15 in 2D and 1e-14 in 3D; ``tests/test_md_threads.py``),
@@ -67,6 +68,7 @@ __all__ = ["KERNELS", "pair_geometry", "pair_forces_numpy", "pair_forces_numba",
            "compiled", "use_numba", "check_threads", "thread_buffers"]
 
 KERNELS = ("auto", "numba", "numpy")
+FASTMATH = {"contract", "arcp"}  # the fast-math flags of the compiled loops (see compiled)
 
 
 def cross_w(w: NDArray[np.float64], arm: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -191,6 +193,7 @@ def _pair_range_loop(
     fn_out: NDArray[np.float64],
     ft_out: NDArray[np.float64],
     overlap_out: NDArray[np.float64],
+    store: bool,
 ) -> None:  # pragma: no cover - compiled by numba; the tests run it compiled
     # written with scalars (2D as 3D with z = 0 and w = (0, 0, w_z)) so that
     # everything stays in registers
@@ -211,9 +214,10 @@ def _pair_range_loop(
     hx = 0.5 * lx
     hy = 0.5 * ly
     hz = 0.5 * lz
-    for a in range(a0, a1):
-        i = pi[a]
-        j = pj[a]
+    # unsigned indices: numba then skips the test for negative (wrap-around) indices on every access
+    for a in range(np.uint64(a0), np.uint64(a1)):
+        i = np.uint64(pi[a])
+        j = np.uint64(pj[a])
         dx = x[j, 0] - x[i, 0]
         dy = x[j, 1] - x[i, 1]
         dz = x[j, 2] - x[i, 2] if d3 else 0.0
@@ -240,21 +244,30 @@ def _pair_range_loop(
                 dz -= lz
             elif dz < -hz:
                 dz += lz
-        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-        ri = radius[i]
-        rj = radius[j]
-        ov = ri + rj - dist
-        overlap_out[a] = ov
-        if ov <= 0.0:
-            fn_out[a] = 0.0
-            ft_out[a, 0] = 0.0
-            ft_out[a, 1] = 0.0
+        r2 = dx * dx + dy * dy + dz * dz
+        sr = radius[i] + radius[j]
+        apart = r2 >= sr * sr  # no root needed to know, unless the gap is stored
+        dist = 0.0
+        ov = 0.0
+        if not apart:
+            dist = math.sqrt(r2)
+            ov = sr - dist
+            apart = ov <= 0.0
+        if apart:
             xi[a, 0] = 0.0
             xi[a, 1] = 0.0
             if d3:
-                ft_out[a, 2] = 0.0
                 xi[a, 2] = 0.0
+            if store:
+                overlap_out[a] = sr - math.sqrt(r2)
+                fn_out[a] = 0.0
+                ft_out[a, 0] = 0.0
+                ft_out[a, 1] = 0.0
+                if d3:
+                    ft_out[a, 2] = 0.0
             continue
+        ri = radius[i]
+        rj = radius[j]
         nx = dx / dist
         ny = dy / dist
         nz = dz / dist
@@ -347,12 +360,16 @@ def _pair_range_loop(
                 ftx = -utx * q
                 fty = -uty * q
                 ftz = -utz * q
-        fn_out[a] = fn
+        if store:
+            overlap_out[a] = ov
+            fn_out[a] = fn
+            ft_out[a, 0] = ftx
+            ft_out[a, 1] = fty
+            if d3:
+                ft_out[a, 2] = ftz
         fx = fn * nx + ftx
         fy = fn * ny + fty
         fz = fn * nz + ftz
-        ft_out[a, 0] = ftx
-        ft_out[a, 1] = fty
         xi[a, 0] = xsx
         xi[a, 1] = xsy
         force[j, 0] += fx
@@ -360,7 +377,6 @@ def _pair_range_loop(
         force[i, 0] -= fx
         force[i, 1] -= fy
         if d3:
-            ft_out[a, 2] = ftz
             xi[a, 2] = xsz
             force[j, 2] += fz
             force[i, 2] -= fz
@@ -396,10 +412,15 @@ def _pair_forces_loop(
     fn_out: NDArray[np.float64],
     ft_out: NDArray[np.float64],
     overlap_out: NDArray[np.float64],
+    store: bool = True,
 ) -> None:  # pragma: no cover - compiled by numba
-    """All pairs of the list in order, accumulated into ``force`` and ``torque`` (the serial kernel)."""
+    """All pairs of the list in order, accumulated into ``force`` and ``torque`` (the serial kernel).
+
+    ``fn_out``, ``ft_out`` and ``overlap_out`` are written only if ``store``
+    (``verlet_block`` writes them on the last step of a block).
+    """
     _pair_range_jit(0, pi.shape[0], x, v, w, radius, mass, pi, pj, xi, params, dt, box_l, periodic, le_offset,
-                    le_velocity, lees_edwards, force, torque, fn_out, ft_out, overlap_out)
+                    le_velocity, lees_edwards, force, torque, fn_out, ft_out, overlap_out, store)
 
 
 def _pair_forces_par_loop(
@@ -426,6 +447,7 @@ def _pair_forces_par_loop(
     overlap_out: NDArray[np.float64],
     fbuf: NDArray[np.float64],
     tbuf: NDArray[np.float64],
+    store: bool = True,
 ) -> None:  # pragma: no cover - compiled by numba with parallel=True
     """The pair loop in ``n_blocks`` threads (module docstring, "Threads").
 
@@ -444,7 +466,7 @@ def _pair_forces_par_loop(
             tb[:] = 0.0
         _pair_range_jit(b * n_p // n_blocks, (b + 1) * n_p // n_blocks, x, v, w, radius, mass, pi, pj, xi, params,
                         dt, box_l, periodic, le_offset, le_velocity, lees_edwards, fb, tb, fn_out, ft_out,
-                        overlap_out)
+                        overlap_out, store)
     for i in prange(force.shape[0]):
         for k in range(force.shape[1]):
             s = force[i, k]
@@ -909,10 +931,10 @@ def _verlet_block_loop(
             _gravity_jit(force, torque, mass, gravity_acc)
         if pi.shape[0] and n_blocks > 1:
             _pair_par_jit(n_blocks, x, v, w, radius, mass, pi, pj, xi, params_pp, dt, box_l, periodic, 0.0, 0.0,
-                          False, force, torque, fn, ft, overlap, fbuf, tbuf)
+                          False, force, torque, fn, ft, overlap, fbuf, tbuf, s == n_steps - 1)
         elif pi.shape[0]:
             _pair_jit(x, v, w, radius, mass, pi, pj, xi, params_pp, dt, box_l, periodic, 0.0, 0.0, False, force,
-                      torque, fn, ft, overlap)
+                      torque, fn, ft, overlap, s == n_steps - 1)
         if wk.shape[0]:
             for k in range(n_w):
                 for a in range(d):
@@ -956,21 +978,31 @@ def compiled(name: str) -> Callable[..., Any]:
     """The numba-compiled loop ``name`` (``"pair"``, ``"pair_par"``, ``"wall"``, ``"drift"``, ``"kick"``, ``"gravity"``,
     ``"walls_first"``, ``"walls_second"``, ``"cell_pairs"``, ``"verlet_block"``).
 
-    Compiled on first use with ``numba.njit(cache=True, nogil=True)`` and no
-    fastmath, so the arithmetic is that of the numpy path up to summation order.
+    Compiled on first use with ``numba.njit(cache=True, nogil=True)``; the
+    force loops (``pair_range``, ``pair``, ``pair_par``, ``wall``) with two
+    of LLVM's fast-math flags, ``contract`` (a multiply and an add may be
+    fused into one FMA, rounded once) and ``arcp`` (``x / y`` may be computed
+    as ``x * (1 / y)``, sharing ``1 / y``): together 13 % of the 3D pair loop.
+    No reassociation, no assumption that values are finite: the arithmetic is
+    that of the numpy path up to summation order and a rounding per fused or
+    reciprocal operation (``tests/test_md_kernels.py``: 1e-12 of the largest
+    value). Whether the CPU has FMA decides what is fused, so bit-identity
+    holds on one machine (or machines with the same instruction set).
     """
     if not _COMPILED:
         import numba
 
         jit: Any = numba.njit(cache=True, nogil=True)
+        fast: Any = numba.njit(cache=True, nogil=True, fastmath=FASTMATH)
         for key, loop in _LOOPS.items():
-            _COMPILED[key] = jit(loop)
-        par: Any = numba.njit(cache=True, nogil=True, parallel=True)
+            _COMPILED[key] = (fast if key in ("pair_range", "pair", "wall") else jit)(loop)
+        par: Any = numba.njit(cache=True, nogil=True, parallel=True, fastmath=FASTMATH)
         _COMPILED["pair_par"] = par(_pair_forces_par_loop)
         for key in ("drift", "kick", "gravity"):  # the same loops, their prange over particles in threads;
             # not cached: numba's cache keys a function by its source, so a cached parallel copy would take
             # the serial copy's entry (and the serial path would run in threads); verlet_block, which calls
-            # them, is cached with them compiled in
+            # them, is cached with them compiled in. No fast-math here: a parallel and a serial copy would
+            # then fuse differently, and runs by blocks would no longer equal runs step by step
             _COMPILED[f"{key}_par"] = numba.njit(nogil=True, parallel=True)(_LOOPS[key])
         g = globals()
         for key in ("pair_range", "pair", "pair_par", "wall", "drift", "kick", "gravity", "drift_par", "kick_par",
