@@ -10,7 +10,7 @@ from contactopt.stress import invariants, stress_tensor
 
 @pytest.mark.parametrize("dim, n", [(3, 100), (2, 150)])
 def test_reaches_the_target_pressure_and_is_static(dim, n):
-    proto = IsotropicCompression(n=n, dim=dim, inertial=0.05, ke_tol=1e-5)
+    proto = IsotropicCompression(n=n, dim=dim)  # the pinned rate and stopping rule
     res = generate(proto, seed=2, progress_every=0)
     assert res.status == "static" and res.check.met
     p = invariants(stress_tensor(res.network, volume="cell"))[0]

@@ -95,6 +95,30 @@ def test_sub_monolayer_is_static_with_a_warning():
     assert "no load-bearing network" in tail.warnings[0] and "(fewer than 50)" in tail.warnings[1]
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_kinetic_energy_counts_particles_held_by_d_contacts(dim):
+    """A row of three pressed particles: the middle one has two contacts, the ends one each. Spun about
+    the row, the middle sphere keeps its contact points in place (a free mode that changes no force) and
+    is left out in 3D; a disk with two contacts has no such motion and counts in 2D."""
+    from contactopt.md.equilibrium import static_check
+    from contactopt.md.forces import evaluate
+
+    R = 1e-3
+    x = np.zeros((3, dim))
+    x[:, 0] = [0.0, 1.99 * R, 3.98 * R]
+    st = new_state(x, np.full(3, R), law_pp=ContactLaw("linear", 1e4, 0.2, 0.4), kernel="numpy")
+    evaluate(st)  # at rest: only the normal springs are loaded
+    st.w[1, 0] = 10.0  # 2D: the spin of the disk; 3D: the spin about the row
+    check = static_check(st)
+    assert check.n_contacts == 2
+    if dim == 3:
+        assert check.ke_ratio == 0.0
+    else:
+        e_el = 2 * 0.5 * 1e4 * (0.01 * R) ** 2
+        assert check.ke_ratio == pytest.approx(0.5 * st.inertia[1] * 100.0 / e_el, rel=1e-9)
+        assert not check.ke_met
+
+
 def triangular_lattice(n_side: int, strain: tuple[float, float]):
     """Equal disks on a periodic triangular lattice, compressed affinely by ``strain`` (eps_x, eps_y)."""
     R = 1e-3

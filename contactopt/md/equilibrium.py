@@ -4,10 +4,17 @@ Two measures, both dimensionless:
 
 * ``ke_ratio = E_k / E_el``: kinetic energy over the elastic energy stored in
   the contacts (the same ratio per particle). ``E_k`` (translation and
-  rotation) counts the particles with at least ``MIN_CONTACTS`` = 2 touching
-  contacts: a rattler, free in its cage or sliding along a frictionless wall,
-  keeps moving for a long time (and spinning for ever) without changing any
-  contact force; it counts again as soon as it is held by two contacts. In a
+  rotation) counts the particles with at least ``d`` touching contacts (``d``
+  = 2 for disks, 3 for spheres): a particle with fewer has a rigid motion that
+  keeps every contact point in place -- a rattler free in its cage or sliding
+  along a frictionless wall, a disk rolling on its one contact, a sphere
+  spinning about the line through its two contacts -- which no contact force
+  resists or damps: it goes on for a long time (a spin for ever) without
+  changing any force. With ``d`` contacts (not on one line) no rigid motion
+  keeps them all in place, and the particle counts. (Counting spheres held
+  by two contacts, a periodic 3D packing of 1000 spheres compressed to its
+  pressure kept ``E_k / E_el`` at 5e-5 for 2 million steps, all of it in the
+  spins of such spheres; counting from three, it met 1e-6 after 107 000.) In a
   cylinder with frictionless walls, the rigid rotation of the whole packing
   about the axis is a free mode that no contact damps (its angular momentum
   is conserved) and that changes no force: it is subtracted first
@@ -44,8 +51,6 @@ from .state import WALL_KINDS, MDState
 
 __all__ = ["StaticCheck", "static_check", "STATIC_KE_TOL", "STATIC_FORCE_TOL"]
 
-MIN_CONTACTS = 2
-"""Particles with fewer touching contacts are left out of ``E_k``."""
 STATIC_KE_TOL = 1e-6
 """Default bound on ``E_k / E_el``."""
 STATIC_FORCE_TOL = 1e-3
@@ -121,7 +126,7 @@ def static_check(state: MDState, ke_tol: float = STATIC_KE_TOL, force_tol: float
     e_el = elastic_energy(state)
     z = np.bincount(state.pairs[state.overlap > 0].ravel(), minlength=state.n)
     z += np.bincount(state.wall_pairs[state.wall_overlap > 0, 1], minlength=state.n)
-    held = z >= MIN_CONTACTS
+    held = z >= state.dim  # fewer contacts leave a free rigid motion (module docstring)
     v, w = state.v[held], state.w[held]
     if state.cyl_radius > 0 and state.law_pw.mu == 0.0 and np.any(held):
         v, w = _without_axial_rotation(state, held)
