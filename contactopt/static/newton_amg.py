@@ -38,6 +38,34 @@ Phase 2: semismooth Newton on the dual.
     and the interior point alone ends in ill-conditioned systems (at 6e3
     contacts 209, 526 and more than 600 CG iterations in its last three).
 
+Reuse. ``D`` changes at every iteration, and setting up the AMG hierarchy of
+each new ``A`` took half of the time in 2D and two thirds in 3D. The
+hierarchy of an earlier ``A`` is kept with the new ``A`` on its fine level
+(smoother and residuals), its coarse levels those of the earlier matrix: a
+V-cycle that is still symmetric positive definite, so CG on the new ``A``
+converges to the same tolerance, with the iterations of a slightly worse
+preconditioner. It is set up afresh when CG needs more than ``reuse`` times
+the iterations per decade of residual reduction that it needed right after
+the last set-up, or fails to converge. Measured (``min_norm``,
+1e-6 <N>, 2-core machine with a second job running), ``reuse`` 0 (a set-up
+per matrix) against 5:
+
+===========  =========  ========================  ================
+network      contacts   reuse 0                   reuse 5
+===========  =========  ========================  ================
+2D lattice   1.0e5      16.0 s, 21 set-ups        8.1 s, 1 set-up
+2D lattice   3.0e5      77.6 s, 32                25.3 s, 1
+2D lattice   1.0e6      199 s, 35 (earlier run)   118 s, 1
+FCC          9.5e4      13.6 s, 14                7.1 s, 1
+FCC          2.9e5      61.8 s, 19                21.9 s, 1
+===========  =========  ========================  ================
+
+The CG iterations stay within 25 % of those with a set-up per matrix (fewer at
+3e5 in 2D: 290 against 390). Keeping the hierarchy with its old fine matrix
+instead took 1.6 times as many CG iterations at 1e5 and gained only 11 %;
+``reuse`` 3 set up a second time and took 0.98-1.13 times as long, 1.5 set up
+more often and was slower still (29.1 s and 24.4 s at 3e5).
+
 Every iterate ``r`` of phase 2 lies in the cone exactly, so the result is
 checked (as always) by contactopt's equilibrium residual; ``tol`` is that
 target. Rattlers and other DOFs without contacts get a tiny diagonal shift
@@ -77,13 +105,15 @@ from numpy.typing import NDArray
 from .problem import StaticProblem
 from .result import RawSolution, Status
 
-__all__ = ["OPTIONS", "ITERATES", "MAX_ITER", "SWITCH", "unsupported", "solve"]
+__all__ = ["OPTIONS", "ITERATES", "MAX_ITER", "SWITCH", "REUSE", "unsupported", "solve"]
 
 ITERATES = True
 
 OPTIONS = {
     "switch": "phase 1 -> 2 when the complementarity r.s/n falls below this times the mean force (default 1e-4)",
     "max_cg": "conjugate-gradient iterations per linear solve (default 300)",
+    "reuse": "keep an AMG hierarchy for later matrices while CG needs at most this many times the iterations "
+             "per decade it needed right after the set-up (default REUSE; 0: a set-up for every matrix)",
 }
 
 MAX_ITER = 200
@@ -92,6 +122,9 @@ MAX_ITER = 200
 SWITCH = 1e-4
 """Default ``switch`` (module docstring), measured on 2.4e5 contacts of the 2D lattice and 3.4e5 of the
 FCC one: 1e-4 took 0.81x (2D) and 0.90x (3D) the time of 1e-3; 1e-5 took 0.76x and 1.10x."""
+
+REUSE = 5.0
+"""Default ``reuse`` (module docstring, "Reuse": measured against 0, 1.5 and 3 at 1e5 to 1e6 contacts)."""
 
 _SHIFT = 1e-12
 _NEWTON_RTOL = 1e-2  # CG forcing cap; with 0.1, Newton stalled at 1e5 contacts (74 iterations, 40 s, against 22, 19 s)
@@ -109,39 +142,76 @@ def unsupported(problem: StaticProblem, formulation: str, method: str) -> str | 
 
 
 class _Laplacian:
-    """``A(D) = H diag(D) H^T + shift I`` and conjugate gradients preconditioned by its AMG hierarchy."""
+    """``A(D) = H diag(D) H^T + shift I`` and conjugate gradients preconditioned by an AMG hierarchy.
 
-    def __init__(self, H: sp.csr_matrix, B: NDArray[np.float64], max_cg: int, info: dict[str, Any]) -> None:
-        self.H, self.HT, self.B, self.max_cg, self.info = H, H.T.tocsr(), B, max_cg, info
+    The hierarchy is that of the present ``A`` or, with ``reuse`` > 0, of an
+    earlier one, kept while CG needs at most ``reuse`` times the iterations
+    per decade of residual reduction that it needed right after its set-up
+    (module docstring, "Reuse").
+    """
+
+    def __init__(self, H: sp.csr_matrix, B: NDArray[np.float64], max_cg: int, reuse: float,
+                 info: dict[str, Any]) -> None:
+        self.H, self.HT, self.B, self.max_cg, self.reuse, self.info = H, H.T.tocsr(), B, max_cg, reuse, info
         self.A: sp.csr_matrix | None = None
         self.M: spla.LinearOperator | None = None
+        self.ml: Any = None  # the hierarchy (pyamg MultilevelSolver)
+        self.stale = False  # M was set up for an earlier A
+        self.keep = False  # the next set() keeps M
+        self.fresh_rate = np.inf  # CG iterations per decade right after the last set-up
 
     def set(self, D: NDArray[np.float64], shift: float = _SHIFT) -> None:
-        """Assemble ``A(D)`` with ``shift`` times its mean diagonal added, and set up its AMG hierarchy."""
-        import pyamg
-
+        """Assemble ``A(D)`` with ``shift`` times its mean diagonal added; set up its AMG hierarchy unless
+        the present one is kept."""
         t0 = time.perf_counter()
         A = (self.H @ sp.diags(D) @ self.HT).tocsr()
         lam = shift * float(A.diagonal().mean() or 1.0)
         self.A = (A + lam * sp.identity(A.shape[0], format="csr")).tocsr()
+        self.info["seconds"]["assembly"] += time.perf_counter() - t0
+        if self.keep and self.ml is not None:  # the fine level (smoother, residuals) on the new A
+            self.ml.levels[0].A = self.A
+            self.M = self.ml.aspreconditioner(cycle="V")
+            self.stale = True
+            self.info["amg_reuses"] += 1
+        else:
+            self._setup()
+
+    def _setup(self) -> None:
+        import pyamg
+
+        t0 = time.perf_counter()
         ml = pyamg.smoothed_aggregation_solver(self.A, B=self.B, symmetry="symmetric", max_coarse=100,
                                                coarse_solver="pinv")
         self.M = ml.aspreconditioner(cycle="V")
+        self.ml = ml
+        self.stale = False
+        self.fresh_rate = np.inf
         self.info["amg_setups"] += 1
         self.info["seconds"]["amg_setup"] += time.perf_counter() - t0
 
-    def solve(self, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
-        """``A^-1 b`` by preconditioned CG to ``rtol`` (at most ``max_cg`` iterations)."""
+    def _cg(self, b: NDArray[np.float64], rtol: float) -> tuple[NDArray[np.float64], int, bool]:
         t0 = time.perf_counter()
         count = [0]
 
         def tick(_: Any) -> None:
             count[0] += 1
 
-        x, _ = spla.cg(self.A, b, rtol=rtol, M=self.M, maxiter=self.max_cg, callback=tick)
+        x, flag = spla.cg(self.A, b, rtol=rtol, M=self.M, maxiter=self.max_cg, callback=tick)
         self.info["seconds"]["cg"] += time.perf_counter() - t0
         self.info["cg_iterations"] += count[0]
-        return np.asarray(x)
+        return np.asarray(x), count[0], flag == 0
+
+    def solve(self, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
+        """``A^-1 b`` by preconditioned CG to ``rtol`` (at most ``max_cg`` iterations)."""
+        x, n_cg, ok = self._cg(b, rtol)
+        if self.stale and not ok:  # the kept hierarchy no longer does: set one up for this A and solve again
+            self._setup()
+            x, n_cg, ok = self._cg(b, rtol)
+        rate = n_cg / max(1.0, -np.log10(rtol))
+        if not self.stale:
+            self.fresh_rate = min(self.fresh_rate, rate)
+        self.keep = self.reuse > 0 and rate <= self.reuse * self.fresh_rate
+        return x
 
 
 def _near_null_space(problem: StaticProblem) -> NDArray[np.float64]:
@@ -183,10 +253,12 @@ def solve(
     w, rho, used = _weights(problem, formulation, options)
     switch = float(options.get("switch", SWITCH))
     max_cg = int(options.get("max_cg", 300))
+    reuse = float(options.get("reuse", REUSE))
     cap = MAX_ITER if max_iter is None else int(max_iter)
     info: dict[str, Any] = {"objective_used": used, "phase1_iterations": 0, "phase2_iterations": 0,
-                            "cg_iterations": 0, "amg_setups": 0, "seconds": {"amg_setup": 0.0, "cg": 0.0}}
-    lap = _Laplacian(H, _near_null_space(problem), max_cg, info)
+                            "cg_iterations": 0, "amg_setups": 0, "amg_reuses": 0,
+                            "seconds": {"assembly": 0.0, "amg_setup": 0.0, "cg": 0.0}}
+    lap = _Laplacian(H, _near_null_space(problem), max_cg, reuse, info)
 
     def residual(r: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
         return problem.residual(r), problem.equilibrium_residual(r)
