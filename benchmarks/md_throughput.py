@@ -15,8 +15,9 @@ are printed and the peer is reported absent.
 
 Protocol packings (``--cases protocol``): the final states of contactopt's own
 protocols, seed 0 -- ``isotropic`` (:class:`~contactopt.md.protocols.IsotropicCompression`,
-a periodic 3D cell at 1e4 Pa, radii 3.7-7.5 mm) and ``biaxial`` (the 2D
-biaxial compression, its four walls then held fixed) -- written with
+a periodic 3D cell at 1e4 Pa, radii 3.7-7.5 mm), ``isotropic_2d`` (the same
+protocol in 2D, at 1e4 N/m) and ``biaxial`` (the 2D biaxial compression, its
+four walls then held fixed) -- written with
 :func:`contactopt.io.lammps_data.write_lammps_data`, so that both engines start
 from the same positions, velocities, spins and masses with zero contact
 history; the protocol's linear law with friction (LAMMPS ``gran/hooke/history``,
@@ -32,7 +33,7 @@ alternate ``--repeats`` times (contactopt, LAMMPS, contactopt, ...); the best
 of each is kept. The packings are generated once and kept in ``--cache``.
 
 Usage: ``python benchmarks/md_throughput.py [--cases lattice,protocol] [--large] [--steps S]
-[--no-lammps] [--protocols isotropic,biaxial] [--laws friction,frictionless,hertz] [--repeats K]
+[--no-lammps] [--protocols isotropic,isotropic_2d,biaxial] [--laws friction,frictionless,hertz] [--repeats K]
 [--cache DIR] [--sizes 4000,...]`` (``--large`` adds N = 64 000 and 128 000 to the scaling sweep).
 Writes ``benchmarks/results/md_throughput.json`` (the sections of the cases run replace those of
 the file, the others are kept).
@@ -196,13 +197,18 @@ def run_lammps(exe: str, data: Path, dim: int, boundary: str, styles: list[str],
             "particle_steps_per_s": natoms * nsteps / sec, "procs": ranks}
 
 
+PACKINGS = {"isotropic": lambda: PROTOCOLS["isotropic"](), "isotropic_2d": lambda: PROTOCOLS["isotropic"](dim=2),
+            "biaxial": lambda: PROTOCOLS["biaxial"]()}
+"""The protocol packings: name -> the protocol with its pinned defaults (``isotropic_2d``: the same, in 2D)."""
+
+
 def protocol_state(name: str, n: int, cache: Path) -> MDState:
-    """Final state of contactopt's protocol ``name`` with ``n`` particles, seed 0 (kept in ``cache``)."""
+    """Final state of the packing ``name`` (:data:`PACKINGS`) with ``n`` particles, seed 0 (kept in ``cache``)."""
     path = cache / f"{name}_{n}.npz"
     if path.exists():
         return load_checkpoint(path)
     t0 = time.perf_counter()
-    res = generate(replace(PROTOCOLS[name](), n=n), seed=0, kernel="numba", progress_every=0)
+    res = generate(replace(PACKINGS[name](), n=n), seed=0, kernel="numba", progress_every=0)
     print(f"  generated {name} N={n}: {res.status} after {res.state.step} steps, "
           f"{time.perf_counter() - t0:.0f} s", flush=True)
     cache.mkdir(parents=True, exist_ok=True)
@@ -213,7 +219,7 @@ def protocol_state(name: str, n: int, cache: Path) -> MDState:
 def protocol_laws(name: str, law: str, final: MDState) -> tuple[ContactLaw, ContactLaw]:
     """The protocol's laws (``law``: ``friction``, ``frictionless``) or ``hertz``: Hertz--Mindlin with the
     protocol's e_n, mu and the modulus that gives the linear force at the packing's mean overlap."""
-    proto = PROTOCOLS[name]()
+    proto = PACKINGS[name]()
     pp, pw = proto.laws() if hasattr(proto, "laws") else (proto.law(), proto.law())
     if law == "frictionless":
         pp = replace(pp, mu=0.0, tangential="none")
@@ -309,7 +315,7 @@ def protocol_case(name: str, n: int, law: str, steps: int, repeats: int, cache: 
 
 
 def lattice_cases(args: argparse.Namespace, results: dict[str, object]) -> None:
-    cases = [("3d_4000", 3, 4000), ("3d_32000", 3, 32000), ("2d_4000", 2, 4000)]
+    cases = [("3d_4000", 3, 4000), ("3d_32000", 3, 32000), ("2d_4000", 2, 4000), ("2d_32000", 2, 32000)]
     main_rows = {}
     for name, dim, n in cases:
         x, radii, box = lattice(n, dim)
@@ -453,9 +459,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=2000, help="timed steps at N = 4000 (fewer at larger N)")
     ap.add_argument("--no-lammps", action="store_true", help="do not run LAMMPS even if it is installed")
     ap.add_argument("--repeats", type=int, default=3, help="alternations of the two engines (best of each kept)")
-    ap.add_argument("--protocols", default="isotropic,biaxial", help="protocol cases: which protocols")
+    ap.add_argument("--protocols", default="isotropic,isotropic_2d,biaxial",
+                    help=f"protocol cases: which packings, of {', '.join(PACKINGS)}")
     ap.add_argument("--laws", default="friction,frictionless,hertz",
-                    help="protocol cases: friction, frictionless (linear), hertz (isotropic only)")
+                    help="protocol cases: friction, frictionless (linear), hertz (the periodic packings only)")
     ap.add_argument("--sizes", default="4000", help="protocol cases: particle numbers, comma-separated")
     ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "contactopt_md_packings"),
                     help="protocol cases: where the generated packings are kept")

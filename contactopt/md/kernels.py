@@ -39,8 +39,9 @@ splits the pair list into T equal blocks of consecutive pairs run by numba's
 block ``b > 0`` into its own buffer, then every particle adds the T - 1
 buffers in block order. The sum order depends on T only, not on which thread
 ran which block, so a run at a fixed T is bit-identical run to run (and by
-blocks or step by step) on a given machine (see :func:`compiled`): T above numba's ``NUMBA_NUM_THREADS``
-(by default the cores) runs its T blocks on that many threads. Results at
+blocks or step by step) on a given machine (see :func:`compiled`): T above
+numba's ``NUMBA_NUM_THREADS`` (by default the cores) runs its T blocks on that
+many threads. Results at
 different T differ by round-off (one evaluation: below 1e-13 of the largest
 force, measured 1e-15 in 2D and 1e-14 in 3D; ``tests/test_md_threads.py``),
 after which trajectories diverge chaotically. In ``verlet_block`` the half
