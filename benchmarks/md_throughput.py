@@ -59,6 +59,7 @@ import tempfile  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable, Iterator  # noqa: E402
 from dataclasses import replace  # noqa: E402
+from functools import partial  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -197,8 +198,8 @@ def run_lammps(exe: str, data: Path, dim: int, boundary: str, styles: list[str],
             "particle_steps_per_s": natoms * nsteps / sec, "procs": ranks}
 
 
-PACKINGS = {"isotropic": lambda: PROTOCOLS["isotropic"](), "isotropic_2d": lambda: PROTOCOLS["isotropic"](dim=2),
-            "biaxial": lambda: PROTOCOLS["biaxial"]()}
+PACKINGS = {"isotropic": PROTOCOLS["isotropic"], "isotropic_2d": partial(PROTOCOLS["isotropic"], dim=2),
+            "biaxial": PROTOCOLS["biaxial"]}
 """The protocol packings: name -> the protocol with its pinned defaults (``isotropic_2d``: the same, in 2D)."""
 
 

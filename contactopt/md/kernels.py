@@ -246,7 +246,9 @@ def _pair_range_loop(
             elif dz < -hz:
                 dz += lz
         r2 = dx * dx + dy * dy + dz * dz
-        sr = radius[i] + radius[j]
+        ri = radius[i]
+        rj = radius[j]
+        sr = ri + rj
         apart = r2 >= sr * sr  # no root needed to know, unless the gap is stored
         dist = 0.0
         ov = 0.0
@@ -267,8 +269,6 @@ def _pair_range_loop(
                 if d3:
                     ft_out[a, 2] = 0.0
             continue
-        ri = radius[i]
-        rj = radius[j]
         nx = dx / dist
         ny = dy / dist
         nz = dz / dist

@@ -154,10 +154,9 @@ class _Laplacian:
                  info: dict[str, Any]) -> None:
         self.H, self.HT, self.B, self.max_cg, self.reuse, self.info = H, H.T.tocsr(), B, max_cg, reuse, info
         self.A: sp.csr_matrix | None = None
-        self.M: spla.LinearOperator | None = None
-        self.ml: Any = None  # the hierarchy (pyamg MultilevelSolver)
-        self.stale = False  # M was set up for an earlier A
-        self.keep = False  # the next set() keeps M
+        self.ml: Any = None  # the hierarchy (pyamg MultilevelSolver); its V-cycle reads levels[0].A when run
+        self.stale = False  # ml was set up for an earlier A
+        self.keep = False  # the next set() keeps ml
         self.fresh_rate = np.inf  # CG iterations per decade right after the last set-up
 
     def set(self, D: NDArray[np.float64], shift: float = _SHIFT) -> None:
@@ -170,7 +169,6 @@ class _Laplacian:
         self.info["seconds"]["assembly"] += time.perf_counter() - t0
         if self.keep and self.ml is not None:  # the fine level (smoother, residuals) on the new A
             self.ml.levels[0].A = self.A
-            self.M = self.ml.aspreconditioner(cycle="V")
             self.stale = True
             self.info["amg_reuses"] += 1
         else:
@@ -180,10 +178,8 @@ class _Laplacian:
         import pyamg
 
         t0 = time.perf_counter()
-        ml = pyamg.smoothed_aggregation_solver(self.A, B=self.B, symmetry="symmetric", max_coarse=100,
-                                               coarse_solver="pinv")
-        self.M = ml.aspreconditioner(cycle="V")
-        self.ml = ml
+        self.ml = pyamg.smoothed_aggregation_solver(self.A, B=self.B, symmetry="symmetric", max_coarse=100,
+                                                    coarse_solver="pinv")
         self.stale = False
         self.fresh_rate = np.inf
         self.info["amg_setups"] += 1
@@ -196,7 +192,8 @@ class _Laplacian:
         def tick(_: Any) -> None:
             count[0] += 1
 
-        x, flag = spla.cg(self.A, b, rtol=rtol, M=self.M, maxiter=self.max_cg, callback=tick)
+        x, flag = spla.cg(self.A, b, rtol=rtol, M=self.ml.aspreconditioner(cycle="V"), maxiter=self.max_cg,
+                          callback=tick)
         self.info["seconds"]["cg"] += time.perf_counter() - t0
         self.info["cg_iterations"] += count[0]
         return np.asarray(x), count[0], flag == 0
