@@ -7,7 +7,7 @@ particle--particle contacts removed; frictionless, and frictional (Coulomb,
 ``--mu``, default 0.3). Methods: ``clarabel``, ``transfer_accel``,
 ``transfer`` and ``osqp`` (formulation ``"nnls"``), ``newton_amg`` (the
 ``"min_norm"`` selection, a stricter problem than NNLS: one particular
-member of the admissible set, frictionless only) and ``highs`` (its
+member of the admissible set) and ``highs`` (its
 feasibility LP) up to 10^4 contacts (``--cap`` sets any method's largest
 size); a method a backend declines
 (e.g. OSQP or HiGHS on 3D cones) is recorded as skipped with its reason.

@@ -9,6 +9,8 @@ a verified mechanism).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -80,10 +82,64 @@ def test_feasibility_is_solved_as_min_norm():
 
 def test_refusals_name_the_methods_that_can():
     net = library.fig8_network(nx=6, ny=4)
-    with pytest.raises(OptionError, match="frictional.*clarabel"):
-        solve_static(StaticProblem.from_network(library.disk_in_corner(), True), "min_norm", "newton_amg")
     with pytest.raises(OptionError, match="cannot solve 'nnls'.*clarabel"):
         solve_static(net, "nnls", "newton_amg", friction=False)
+    problem = StaticProblem.from_network(library.fcc_network(3, 3, 3, mu=0.3), True, stiffness=1e6)
+    c = problem.compliance.reshape(-1, 3).copy()
+    c[:, 2] *= 2.0
+    with pytest.raises(OptionError, match="tangential compliances.*clarabel"):
+        solve_static(dataclasses.replace(problem, compliance=c.ravel()), "min_compliance", "newton_amg")
+
+
+def _mixed_friction(net):
+    mu = net.mu.copy()
+    mu[::5], mu[1::7] = 0.0, 1.5  # frictionless contacts (a ray) and wide cones among mu = 0.3
+    return net.replace(mu=mu)
+
+
+@pytest.mark.parametrize("network", [lambda: library.fcc_network(5, 5, 5, mu=0.3),
+                                     lambda: library.fig8_network(nx=24, ny=16).replace(mu=0.3)], ids=["fcc", "fig8"])
+def test_frictional_min_norm_matches_clarabel(network):
+    net = _mixed_friction(network())
+    phases: list[str] = []
+    res = solve_static(net, "min_norm", "newton_amg", friction=True, tol=1e-8, callback=lambda it: phases.append(it["phase"]))
+    ref = solve_static(net, "min_norm", "clarabel", friction=True, tol=1e-8)
+    assert res.status is Status.SOLVED and res.equilibrium_residual() <= 1e-8
+    assert res.cone_violation() <= 1e-12  # every iterate is a projection on the cones
+    assert_admissible(net, res.r, friction=True)
+    assert np.abs(res.r - ref.r).max() <= 1e-3 * _mean(ref.r[:, 0])
+    n_amg, n_ref = float((res.r**2).sum()), float((ref.r**2).sum())
+    assert n_ref * (1 - 1e-5) <= n_amg <= n_ref * (1 + 1e-7)
+    assert phases[0] == "barrier" and phases[-1] == "newton"
+    assert res.info["phase1_iterations"] > 0
+
+
+def test_frictional_nearest_and_min_compliance():
+    net = _mixed_friction(library.fcc_network(4, 4, 4, mu=0.3, seed=1))
+    target = solve_static(net, "feasibility", "clarabel", friction=True, tol=1e-9).r
+    res = solve_static(net, "nearest", "newton_amg", friction=True, tol=1e-9, options={"reference": target})
+    assert res.status is Status.SOLVED
+    assert np.abs(res.r - target).max() <= 1e-5 * _mean(target[:, 0])
+    k = np.random.default_rng(0).uniform(0.5, 2.0, net.n_contacts) * 1e6
+    opts = {"stiffness": k, "tangential_stiffness": 0.3 * k}  # tangential compliance > normal: a scaled cone
+    res = solve_static(net, "min_compliance", "newton_amg", friction=True, tol=1e-9, options=opts)
+    ref = solve_static(net, "min_compliance", "clarabel", friction=True, tol=1e-9, options=opts)
+    assert res.status is Status.SOLVED and res.cone_violation() <= 1e-12
+    assert np.abs(res.r - ref.r).max() <= 1e-3 * _mean(ref.r[:, 0])
+
+
+@cases.parametrize(friction=True)
+def test_registered_frictional_cases(case):
+    net = case.network()
+    res = solve_static(net, "min_norm", "newton_amg", friction=True)
+    if case.feasible:
+        assert res.status is Status.SOLVED, res.message
+        assert_admissible(net, res.r, friction=True)
+        ref = solve_static(net, "min_norm", "clarabel", friction=True)
+        assert float((res.r**2).sum()) <= float((ref.r**2).sum()) * (1 + 1e-6) + 1e-12
+    else:
+        assert res.status is Status.INFEASIBLE, res.message
+        assert res.mechanism is not None
 
 
 def test_callback_sees_both_phases_and_can_stop():

@@ -1,10 +1,13 @@
-"""Multilevel backend: interior point, then semismooth Newton, on particle-space AMG (frictionless).
+"""Multilevel backend: interior point or barrier path, then semismooth Newton, on particle-space AMG.
 
-The selections are strictly convex quadratic programs over the normal forces
+The selections are strictly convex quadratic programs over the contact forces
 (scaled units; ``w`` the weights, ``rho`` the reference):
 
-.. math::  \\min_{r \\ge 0} \\tfrac12 \\sum_a w_a (r_a - \\rho_a)^2
+.. math::  \\min_{r \\in K} \\tfrac12 \\sum_a w_a (r_a - \\rho_a)^2
            \\quad \\text{subject to} \\quad H r + F = 0,
+
+with ``K`` the cones (``r_n >= 0`` without friction, ``||r_t|| <= mu r_n``
+with it) and ``w``, ``rho`` per component,
 
 ``min_norm`` (``w = 1``, ``rho = 0``; also ``feasibility``, solved as
 ``min_norm`` and recorded in ``info["objective_used"]``), ``nearest``
@@ -76,9 +79,33 @@ a successful step), and a shift above the diagonal itself ends the solve
 unbounded below, the iterations stop without reaching ``tol``, and
 :func:`contactopt.static.solve.solve_static` seeks the certificate.
 
-Frictional cones (the Jacobian of the cone projection in phase 2, second-order
-cone scalings in phase 1) are not implemented: :func:`unsupported` names the
-methods that take them.
+Friction. The dual is the same with ``r(x)`` the projection of ``rho + H^T x / w``
+on the cones (in the coordinates ``sqrt(w) r``, where the weighted projection is
+Euclidean: :class:`_Dual`), and phase 2 the same semismooth Newton with the
+projection's Jacobian, a 2x2 or 3x3 block per contact
+(:func:`contactopt.static.conemaps.project`), in ``A = H blockdiag(J) H^T``.
+Phase 1 is a barrier path instead of the interior point: Newton steps on the
+smooth dual ``Phi_eps`` whose gradient map is the barrier point
+(:func:`contactopt.static.conemaps.barrier_point`), ``eps`` from
+:data:`EPS_START`, multiplied by :data:`EPS_FULL` after a full step and by
+:data:`EPS_DAMPED` after a damped one, until ``eps`` is below ``switch``
+times the mean force and the residual below :data:`BARRIER_RESIDUAL`. Its
+Jacobians have eigenvalues in (0, 1), not 0 or 1, so CG stays cheap while
+the contact states (open, sticking, sliding) settle. Measured (FCC lattice,
+mu 0.3, 3.0e4 contacts; ``min_norm`` to 1e-6): Newton alone from zero 29
+steps and 660 CG iterations on 5e3 contacts where the barrier path and Newton
+take 17 + 4 and 172; the frictionless interior point's multiplier as a start
+saves nothing (29 steps); on 3.0e4 contacts, ending phase 1 on ``eps`` alone
+left a residual of 1e-3 to 1e-2 and took 17 + 28 steps (24.2 s), with the
+residual test 28 + 3 (16.9 s); dividing ``eps`` only once a step is centred
+(decrement <= eps, a textbook long-step rule) took 68 + 33 steps (62.1 s).
+The rigid rotations of the particles added to the near-null space did not
+reduce the CG iterations (16.8 s against 17.3 s). On the small disordered
+DEM samples of tests/data the method is correct but slow (1.3 to 19 s against
+Clarabel's 0.06 to 1.1 s; lammps_3d_N500 ends at the iteration cap): the AMG
+preconditioner of their walls and rattlers needs hundreds of CG iterations,
+and the semismooth phase changes many contact states. It is the method for
+large networks (docs/static.md, "Scaling").
 
 References
 ----------
@@ -102,6 +129,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
+from . import conemaps
 from .problem import StaticProblem
 from .result import RawSolution, Status
 
@@ -126,6 +154,16 @@ FCC one: 1e-4 took 0.81x (2D) and 0.90x (3D) the time of 1e-3; 1e-5 took 0.76x a
 REUSE = 5.0
 """Default ``reuse`` (module docstring, "Reuse": measured against 0, 1.5 and 3 at 1e5 to 1e6 contacts)."""
 
+EPS_START = 1.0
+"""Barrier weight of the first frictional phase-1 step (scaled units: forces of order 1)."""
+
+EPS_FULL, EPS_DAMPED = 0.3, 0.8
+"""Factors on the barrier weight after a full and after a damped Newton step (module docstring, "Friction")."""
+
+BARRIER_RESIDUAL = 1e-2
+"""Phase 1 with friction also waits for this equilibrium residual (relative to <N>) before Newton takes over,
+while the barrier weight is above 1e-4 of its target."""
+
 _SHIFT = 1e-12
 _NEWTON_RTOL = 1e-2  # CG forcing cap; with 0.1, Newton stalled at 1e5 contacts (74 iterations, 40 s, against 22, 19 s)
 _PHASE1_RTOL = 1e-2  # interior-point directions need little accuracy (measured: 0.8x the time of 1e-3, 40k contacts)
@@ -134,8 +172,10 @@ _T_MIN = 1e-8
 
 def unsupported(problem: StaticProblem, formulation: str, method: str) -> str | None:
     """Reason this backend cannot solve the problem, or None."""
-    if problem.friction:
-        return "frictional cones are not implemented in newton_amg (use clarabel, or transfer_accel)"
+    if formulation == "min_compliance" and problem.m == 3 and problem.compliance is not None:
+        c = np.asarray(problem.compliance).reshape(-1, 3)
+        if not np.allclose(c[:, 1], c[:, 2], rtol=1e-12, atol=0.0):
+            return "newton_amg needs the two tangential compliances of a contact equal (use clarabel)"
     if formulation == "nnls":
         return "newton_amg solves the strictly convex selections (min_norm, nearest, min_compliance, feasibility)"
     return None
@@ -161,9 +201,9 @@ class _Laplacian:
 
     def set(self, D: NDArray[np.float64], shift: float = _SHIFT) -> None:
         """Assemble ``A(D)`` with ``shift`` times its mean diagonal added; set up its AMG hierarchy unless
-        the present one is kept."""
+        the present one is kept. ``D``: (n,) diagonal, or (n, m, m) blocks, one per contact."""
         t0 = time.perf_counter()
-        A = (self.H @ sp.diags(D) @ self.HT).tocsr()
+        A = (self.H @ _block_diagonal(D) @ self.HT).tocsr()
         lam = shift * float(A.diagonal().mean() or 1.0)
         self.A = (A + lam * sp.identity(A.shape[0], format="csr")).tocsr()
         self.info["seconds"]["assembly"] += time.perf_counter() - t0
@@ -211,6 +251,54 @@ class _Laplacian:
         return x
 
 
+def _block_diagonal(D: NDArray[np.float64]) -> sp.spmatrix:
+    """The sparse matrix of ``D``: (n,) a diagonal, (n, m, m) one block per contact."""
+    if D.ndim == 1:
+        return sp.diags(D)
+    n, m, _ = D.shape
+    k = np.arange(n * m).reshape(n, m)
+    rows, cols = np.broadcast_to(k[:, :, None], D.shape), np.broadcast_to(k[:, None, :], D.shape)
+    return sp.csr_matrix((D.ravel(), (rows.ravel(), cols.ravel())), shape=(n * m, n * m))
+
+
+class _Dual:
+    """The dual function and its gradient map (module docstring), exact or with a barrier.
+
+    In the coordinates ``y = sqrt(w) r`` the weighted objective is Euclidean and a contact's cone
+    ``||r_t|| <= mu r_n`` is ``||y_t|| <= mu sqrt(w_t / w_n) y_n``; ``r(x)`` is the projection
+    (:func:`contactopt.static.conemaps.project`) or the barrier point (``eps > 0``,
+    :func:`contactopt.static.conemaps.barrier_point`) of ``sqrt(w) rho + H^T x / sqrt(w)``,
+    divided by ``sqrt(w)``; its Jacobian with respect to ``H^T x`` is returned with it.
+    """
+
+    def __init__(self, problem: StaticProblem, HT: sp.csr_matrix, w: NDArray[np.float64],
+                 rho: NDArray[np.float64]) -> None:
+        n, m = problem.n_contacts, problem.m
+        self.HT, self.F, self.w, self.rho, self.shape = HT, problem.F, w, rho, (n, m)
+        self.sw = np.sqrt(w).reshape(n, m)
+        self.mu = problem.mu * self.sw[:, 1] / self.sw[:, 0] if m > 1 else np.zeros(n)
+        self.origin = self.sw * rho.reshape(n, m)
+
+    def __call__(self, x: NDArray[np.float64], eps: float = 0.0, start: NDArray[np.float64] | None = None
+                 ) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``Phi(x)`` (with ``eps sum log q`` for eps > 0), ``r(x)``, its Jacobian (a diagonal (n,) without friction,
+        else (n, m, m) blocks) and the point in ``y`` coordinates (a warm start for the next barrier call)."""
+        a = self.HT @ x
+        V = self.origin + a.reshape(self.shape) / self.sw
+        if eps > 0:
+            Y, Jy, logq = conemaps.barrier_point(V, self.mu, eps, start)
+            barrier = eps * float(logq.sum())
+        else:
+            Y, Jy = conemaps.project(V, self.mu)
+            barrier = 0.0
+        r = (Y / self.sw).ravel()
+        J = Jy / (self.sw[:, :, None] * self.sw[:, None, :])
+        phi = float(a @ r - 0.5 * (self.w * (r - self.rho) ** 2).sum()) + barrier + float(self.F @ x)
+        if not np.isfinite(J).all():  # the barrier argument underflowed: no step may end here
+            phi = np.inf
+        return phi, r, (J[:, 0, 0] if self.shape[1] == 1 else J), Y
+
+
 def _near_null_space(problem: StaticProblem) -> NDArray[np.float64]:
     """Rigid translations of the particles (the Laplacian's near-null space), one column per axis."""
     tr = problem.dofs.particle_translation
@@ -222,7 +310,7 @@ def _near_null_space(problem: StaticProblem) -> NDArray[np.float64]:
 
 def _weights(problem: StaticProblem, formulation: str, options: dict[str, Any]
              ) -> tuple[NDArray[np.float64], NDArray[np.float64], str]:
-    n = problem.n_contacts
+    n = problem.n_contacts * problem.m
     w, rho, used = np.ones(n), np.zeros(n), formulation
     if formulation == "feasibility":
         used = "min_norm"
@@ -244,39 +332,107 @@ def solve(
     callback: Callable[[dict[str, Any]], None] | None,
     options: dict[str, Any],
 ) -> RawSolution:
-    """Interior point, then semismooth Newton (module docstring)."""
-    H, F = problem.H.tocsr(), problem.F
-    n = problem.n_contacts
+    """Interior point (frictionless) or barrier path (frictional), then semismooth Newton (module docstring)."""
+    H = problem.H.tocsr()
     w, rho, used = _weights(problem, formulation, options)
     switch = float(options.get("switch", SWITCH))
-    max_cg = int(options.get("max_cg", 300))
-    reuse = float(options.get("reuse", REUSE))
     cap = MAX_ITER if max_iter is None else int(max_iter)
     info: dict[str, Any] = {"objective_used": used, "phase1_iterations": 0, "phase2_iterations": 0,
                             "cg_iterations": 0, "amg_setups": 0, "amg_reuses": 0,
                             "seconds": {"assembly": 0.0, "amg_setup": 0.0, "cg": 0.0}}
-    lap = _Laplacian(H, _near_null_space(problem), max_cg, reuse, info)
+    lap = _Laplacian(H, _near_null_space(problem), int(options.get("max_cg", 300)),
+                     float(options.get("reuse", REUSE)), info)
+    dual = _Dual(problem, lap.HT, w, rho)
 
-    def residual(r: NDArray[np.float64]) -> tuple[NDArray[np.float64], float]:
-        return problem.residual(r), problem.equilibrium_residual(r)
-
-    def report(it: int, phase: str, res: float, r: NDArray[np.float64]) -> bool:
+    def report(it: int, phase: str, r: NDArray[np.float64]) -> bool:
         if callback is None:
             return False
         try:
-            callback({"iteration": it, "residual": res, "phase": phase, "r": r})
+            callback({"iteration": it, "residual": problem.equilibrium_residual(r), "phase": phase, "r": r})
         except StopIteration:
             return True
         return False
 
-    # ---- phase 1: interior point
+    phase1 = _barrier_path if problem.friction else _interior_point
+    x, it, stopped = phase1(problem, lap, dual, w, rho, switch, cap, report)
+    info["phase1_iterations"] = it
+    if stopped is not None:
+        return RawSolution(stopped, Status.STOPPED, "newton_amg: stopped by callback", it, info)
+
+    # ---- phase 2: semismooth Newton on the dual
+    phi, r, J, _ = dual(x)
+    shift = _SHIFT
+    status, message = Status.MAX_ITER, f"newton_amg: {cap} iterations without reaching tol {tol:g}"
+    previous = np.inf
+    while True:
+        g, res = problem.residual(r), problem.equilibrium_residual(r)
+        if report(it, "newton", r):
+            return RawSolution(r, Status.STOPPED, "newton_amg: stopped by callback", it, info)
+        if res <= tol:
+            status, message = Status.SOLVED, f"newton_amg: residual {res:.2e} <N> after {it} iterations"
+            break
+        if it >= cap:
+            break
+        gnorm = float(np.linalg.norm(g))
+        # inexact Newton: tighter as the residual falls (superlinear), never tighter than needed for tol
+        rtol = float(np.clip((gnorm / previous) ** 2 if np.isfinite(previous) else _NEWTON_RTOL, 1e-10, _NEWTON_RTOL))
+        rtol = min(_NEWTON_RTOL, max(rtol, 0.1 * tol * problem.mean_normal(r) / max(gnorm, 1e-300)))
+        previous = gnorm
+        lap.set(J, shift)
+        d = lap.solve(-g, rtol)
+        t, trial = _line_search(dual, x, d, phi, float(g @ d), 0.0, None)
+        if trial is None:
+            # a singular Newton matrix (DOFs whose contacts all opened): damp it (Levenberg--Marquardt)
+            shift *= 1e3
+            if shift > 1.0:
+                status, message = Status.NUMERICAL_ERROR, f"newton_amg: line search failed at residual {res:.2e} <N>"
+                break
+            it += 1
+            continue
+        shift = max(_SHIFT, shift * 1e-3)
+        x = x + t * d
+        phi, r, J, _ = trial
+        it += 1
+        info["phase2_iterations"] += 1
+    return RawSolution(r, status, message, it, info)
+
+
+_Trial = tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+
+
+def _line_search(dual: _Dual, x: NDArray[np.float64], d: NDArray[np.float64], phi: float, slope: float,
+                 eps: float, start: NDArray[np.float64] | None) -> tuple[float, _Trial | None]:
+    """Armijo backtracking on the dual along ``d``: the step and the dual at ``x + t d``, or (0, None) when it fails.
+
+    The round-off of ``Phi`` (a sum over all contacts) is slack: near the solution the decrease falls below what
+    double precision resolves (seen at 10^6 contacts, residual 1.5e-6).
+    """
+    if not (np.isfinite(slope) and slope < 0):
+        return 0.0, None
+    t = 1.0
+    while t >= _T_MIN:
+        trial = dual(x + t * d, eps, start)
+        if trial[0] <= phi + 1e-4 * t * slope + 1e-14 * abs(phi):
+            return t, trial
+        t *= 0.5
+    return 0.0, None
+
+
+_Report = Callable[[int, str, NDArray[np.float64]], bool]
+
+
+def _interior_point(problem: StaticProblem, lap: _Laplacian, dual: _Dual, w: NDArray[np.float64],
+                    rho: NDArray[np.float64], switch: float, cap: int, report: _Report
+                    ) -> tuple[NDArray[np.float64], int, NDArray[np.float64] | None]:
+    """Phase 1 without friction (module docstring): the multiplier ``x``, the iterations, and the iterate
+    when the callback stopped the solve (else None)."""
+    H, F, n = lap.H, problem.F, problem.n_contacts
     r, s, x = np.ones(n) + rho.clip(min=0.0), np.ones(n), np.zeros(problem.n_dof)
     it = 0
     while it < cap:
-        _, res = residual(r)
         mu = float(r @ s) / n
-        if report(it, "interior_point", res, r):
-            return RawSolution(r, Status.STOPPED, "newton_amg: stopped by callback", it, info)
+        if report(it, "interior_point", r):
+            return x, it, r
         if mu <= switch * float(np.mean(r)) or not np.isfinite(mu):
             break
         rd = w * (r - rho) - lap.HT @ x - s
@@ -290,57 +446,36 @@ def solve(
         a = 0.995 * min(_step(r, dr), _step(s, ds))
         r, s, x = r + a * dr, s + a * ds, x + a * dx
         it += 1
-    info["phase1_iterations"] = it
+    return x, it, None
 
-    # ---- phase 2: semismooth Newton on the dual
-    def dual(x: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
-        a = lap.HT @ x
-        rr = np.maximum(rho + a / w, 0.0)
-        return float(a @ rr - 0.5 * (w * (rr - rho) ** 2).sum() + F @ x), rr
 
-    phi, r = dual(x)
-    shift = _SHIFT
-    status, message = Status.MAX_ITER, f"newton_amg: {cap} iterations without reaching tol {tol:g}"
-    previous = np.inf
-    while True:
-        g, res = residual(r)
-        if report(it, "newton", res, r):
-            return RawSolution(r, Status.STOPPED, "newton_amg: stopped by callback", it, info)
-        if res <= tol:
-            status, message = Status.SOLVED, f"newton_amg: residual {res:.2e} <N> after {it} iterations"
+def _barrier_path(problem: StaticProblem, lap: _Laplacian, dual: _Dual, w: NDArray[np.float64],
+                  rho: NDArray[np.float64], switch: float, cap: int, report: _Report
+                  ) -> tuple[NDArray[np.float64], int, NDArray[np.float64] | None]:
+    """Phase 1 with friction (module docstring): damped Newton steps on the barrier dual ``Phi_eps``, ``eps``
+    divided after each step; returns as :func:`_interior_point`."""
+    x, eps = np.zeros(problem.n_dof), EPS_START
+    phi, r, J, Y = dual(x, eps)
+    it = 0
+    while it < cap:
+        if report(it, "barrier", r):
+            return x, it, r
+        g = problem.residual(r)
+        target = switch * problem.mean_normal(r)
+        if eps <= target and (problem.equilibrium_residual(r) <= BARRIER_RESIDUAL or eps <= 1e-4 * target):
             break
-        if it >= cap:
+        lap.set(J)
+        d = lap.solve(-g, _PHASE1_RTOL)
+        t, trial = _line_search(dual, x, d, phi, float(g @ d), eps, Y)
+        if trial is None:
             break
-        J = (rho + (lap.HT @ x) / w > 0).astype(float)
-        gnorm = float(np.linalg.norm(g))
-        # inexact Newton: tighter as the residual falls (superlinear), never tighter than needed for tol
-        rtol = float(np.clip((gnorm / previous) ** 2 if np.isfinite(previous) else _NEWTON_RTOL, 1e-10, _NEWTON_RTOL))
-        rtol = min(_NEWTON_RTOL, max(rtol, 0.1 * tol * problem.mean_normal(r) / max(gnorm, 1e-300)))
-        previous = gnorm
-        lap.set(J / w, shift)
-        d = lap.solve(-g, rtol)
-        slope = float(g @ d)
-        t = 1.0
-        while np.isfinite(slope) and slope < 0:
-            phi_t, r_t = dual(x + t * d)
-            # Armijo, with the round-off of Phi (a sum over all contacts) as slack: near the solution the
-            # decrease falls below what double precision resolves (seen at 10^6 contacts, residual 1.5e-6)
-            if phi_t <= phi + 1e-4 * t * slope + 1e-14 * abs(phi) or t < _T_MIN:
-                break
-            t *= 0.5
-        if not (np.isfinite(slope) and slope < 0) or t < _T_MIN:
-            # a singular Newton matrix (DOFs whose contacts all opened): damp it (Levenberg--Marquardt)
-            shift *= 1e3
-            if shift > 1.0:
-                status, message = Status.NUMERICAL_ERROR, f"newton_amg: line search failed at residual {res:.2e} <N>"
-                break
-            it += 1
-            continue
-        shift = max(_SHIFT, shift * 1e-3)
-        x, phi, r = x + t * d, phi_t, r_t
+        x, Y = x + t * d, trial[3]
+        eps *= EPS_FULL if t == 1.0 else EPS_DAMPED
+        phi, r, J, Y = dual(x, eps, Y)
         it += 1
-        info["phase2_iterations"] += 1
-    return RawSolution(r, status, message, it, info)
+        if not np.isfinite(phi):  # diverging (no static solution): phase 2 ends in a status
+            break
+    return x, it, None
 
 
 def _direction(lap: _Laplacian, r: NDArray[np.float64], s: NDArray[np.float64], D: NDArray[np.float64],

@@ -22,8 +22,9 @@ Methods
 ``"transfer"`` (the paper's relaxation, projected Gauss--Seidel on NNLS),
 ``"transfer_accel"`` (its accelerated variant), ``"clarabel"``, ``"osqp"``,
 ``"highs"`` (scipy's linprog), ``"cvxpy"``, ``"scipy_nnls"`` and
-``"newton_amg"`` (frictionless selections on particle-space multigrid: the
-method that scales to 10^6 contacts, docs/static.md "Scaling"). Default:
+``"newton_amg"`` (the strictly convex selections on particle-space multigrid,
+with and without friction: the method that scales to 10^6 contacts,
+docs/static.md "Scaling"). Default:
 ``clarabel`` for every formulation, by measurement
 (``benchmarks/static_defaults.py``, table in docs/static.md, "Default
 methods"): over the full Fig. 8 network and the seven DEM samples of
