@@ -3,21 +3,25 @@
 Its answers are the strictly convex selections, so they are checked against
 Clarabel's: the same objective value, the same forces to the solvers'
 accuracy, and the admissibility asserts of the testing kit; on the registered
-frictionless cases it agrees with the hand verdicts (solved or infeasible with
+cases, with and without friction, it agrees with the hand verdicts (solved or infeasible with
 a verified mechanism).
 """
 
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import contactopt as co
 from contactopt import library, solve_static
 from contactopt.errors import OptionError
 from contactopt.static import StaticProblem, Status
 from contactopt.testing import assert_admissible, cases
+
+DATA = Path(__file__).parent / "data"
 
 
 def _mean(r: np.ndarray) -> float:
@@ -163,3 +167,22 @@ def test_iteration_cap_is_a_status_not_a_solution():
     res = solve_static(library.fig8_network(nx=20, ny=14), "min_norm", "newton_amg", friction=False, max_iter=3)
     assert res.status is not Status.SOLVED
     assert "residual" in res.message
+
+
+@pytest.mark.parametrize("sample", ["lammps_2d_N500", "yade_3d_N500"])
+def test_frictional_dem_export_matches_clarabel(sample):
+    net = co.read(DATA / sample)
+    res = solve_static(net, "min_norm", "newton_amg", friction=True)
+    ref = solve_static(net, "min_norm", "clarabel", friction=True, tol=1e-9)
+    assert res.status is Status.SOLVED, res.message
+    assert_admissible(net, res.r, friction=True)
+    assert np.abs(res.r - ref.r).max() <= 1e-3 * _mean(ref.r[:, 0])
+
+
+def test_failing_cg_falls_back_to_a_factorisation():
+    net = _mixed_friction(library.fcc_network(3, 3, 3, mu=0.3))
+    res = solve_static(net, "min_norm", "newton_amg", friction=True, tol=1e-8, options={"max_cg": 1})
+    assert res.status is Status.SOLVED
+    assert res.info["direct_solves"] > 0 and res.info["amg_setups"] == 1
+    ref = solve_static(net, "min_norm", "clarabel", friction=True, tol=1e-8)
+    assert np.abs(res.r - ref.r).max() <= 1e-3 * _mean(ref.r[:, 0])

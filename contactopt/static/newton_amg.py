@@ -101,11 +101,15 @@ residual test 28 + 3 (16.9 s); dividing ``eps`` only once a step is centred
 (decrement <= eps, a textbook long-step rule) took 68 + 33 steps (62.1 s).
 The rigid rotations of the particles added to the near-null space did not
 reduce the CG iterations (16.8 s against 17.3 s). On the small disordered
-DEM samples of tests/data the method is correct but slow (1.3 to 19 s against
-Clarabel's 0.06 to 1.1 s; lammps_3d_N500 ends at the iteration cap): the AMG
-preconditioner of their walls and rattlers needs hundreds of CG iterations,
-and the semismooth phase changes many contact states. It is the method for
-large networks (docs/static.md, "Scaling").
+DEM samples of tests/data the AMG preconditioner of their walls and rattlers
+lets CG fail (300 iterations without reaching its tolerance): from the first
+failure on, a system of at most :data:`DIRECT_MAX` DOFs is factorised (sparse
+LU) instead. Measured (``min_norm`` to 1e-6): lammps_3d_N500 ended at the
+200-iteration cap (77.5 s) and is solved in 11.0 s, liggghts_walls_3d took
+28.3 s and takes 8.7 s; every sample is solved, in 1.0 to 11 s, against
+Clarabel's 0.06 to 1.1 s: on such packings the semismooth phase changes many
+contact states (up to 53 steps). It is the method for large networks
+(docs/static.md, "Scaling").
 
 References
 ----------
@@ -164,6 +168,10 @@ BARRIER_RESIDUAL = 1e-2
 """Phase 1 with friction also waits for this equilibrium residual (relative to <N>) before Newton takes over,
 while the barrier weight is above 1e-4 of its target."""
 
+DIRECT_MAX = 20_000
+"""Systems with at most this many DOFs that CG fails to solve are solved by a sparse LU factorisation instead
+(module docstring, "Friction")."""
+
 _SHIFT = 1e-12
 _NEWTON_RTOL = 1e-2  # CG forcing cap; with 0.1, Newton stalled at 1e5 contacts (74 iterations, 40 s, against 22, 19 s)
 _PHASE1_RTOL = 1e-2  # interior-point directions need little accuracy (measured: 0.8x the time of 1e-3, 40k contacts)
@@ -198,6 +206,7 @@ class _Laplacian:
         self.stale = False  # ml was set up for an earlier A
         self.keep = False  # the next set() keeps ml
         self.fresh_rate = np.inf  # CG iterations per decade right after the last set-up
+        self.direct = False  # CG failed on a small system: factorise from now on
 
     def set(self, D: NDArray[np.float64], shift: float = _SHIFT) -> None:
         """Assemble ``A(D)`` with ``shift`` times its mean diagonal added; set up its AMG hierarchy unless
@@ -207,6 +216,8 @@ class _Laplacian:
         lam = shift * float(A.diagonal().mean() or 1.0)
         self.A = (A + lam * sp.identity(A.shape[0], format="csr")).tocsr()
         self.info["seconds"]["assembly"] += time.perf_counter() - t0
+        if self.direct:
+            return
         if self.keep and self.ml is not None:  # the fine level (smoother, residuals) on the new A
             self.ml.levels[0].A = self.A
             self.stale = True
@@ -238,12 +249,26 @@ class _Laplacian:
         self.info["cg_iterations"] += count[0]
         return np.asarray(x), count[0], flag == 0
 
+    def _direct(self, b: NDArray[np.float64]) -> NDArray[np.float64]:
+        assert self.A is not None
+        t0 = time.perf_counter()
+        x = np.asarray(spla.spsolve(self.A.tocsc(), b))
+        self.info["direct_solves"] += 1
+        self.info["seconds"]["direct"] += time.perf_counter() - t0
+        return x
+
     def solve(self, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
-        """``A^-1 b`` by preconditioned CG to ``rtol`` (at most ``max_cg`` iterations)."""
+        """``A^-1 b`` by preconditioned CG to ``rtol`` (at most ``max_cg`` iterations); by a sparse LU
+        factorisation from the first failure of CG on when the system is small (:data:`DIRECT_MAX`)."""
+        if self.direct:
+            return self._direct(b)
         x, n_cg, ok = self._cg(b, rtol)
         if self.stale and not ok:  # the kept hierarchy no longer does: set one up for this A and solve again
             self._setup()
             x, n_cg, ok = self._cg(b, rtol)
+        if not ok and self.H.shape[0] <= DIRECT_MAX:  # AMG fails on some small disordered packings: factorise
+            self.direct = True
+            return self._direct(b)
         rate = n_cg / max(1.0, -np.log10(rtol))
         if not self.stale:
             self.fresh_rate = min(self.fresh_rate, rate)
@@ -338,8 +363,8 @@ def solve(
     switch = float(options.get("switch", SWITCH))
     cap = MAX_ITER if max_iter is None else int(max_iter)
     info: dict[str, Any] = {"objective_used": used, "phase1_iterations": 0, "phase2_iterations": 0,
-                            "cg_iterations": 0, "amg_setups": 0, "amg_reuses": 0,
-                            "seconds": {"assembly": 0.0, "amg_setup": 0.0, "cg": 0.0}}
+                            "cg_iterations": 0, "amg_setups": 0, "amg_reuses": 0, "direct_solves": 0,
+                            "seconds": {"assembly": 0.0, "amg_setup": 0.0, "cg": 0.0, "direct": 0.0}}
     lap = _Laplacian(H, _near_null_space(problem), int(options.get("max_cg", 300)),
                      float(options.get("reuse", REUSE)), info)
     dual = _Dual(problem, lap.HT, w, rho)
