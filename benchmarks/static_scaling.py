@@ -43,6 +43,7 @@ Usage::
     python benchmarks/static_scaling.py                         # 1e3 .. 1e6 contacts, every method
     python benchmarks/static_scaling.py --max-contacts 3e5 --budget 200
     python benchmarks/static_scaling.py --networks fcc --friction on --methods clarabel,transfer_accel
+    python benchmarks/static_scaling.py --networks packing.npz --methods newton_amg,clarabel   # one file, its size
 """
 
 from __future__ import annotations
@@ -67,8 +68,18 @@ FIG8_CONTACTS_PER_DISK = 2.7
 FCC_CONTACTS_PER_SPHERE = 5.4
 
 
+def is_file(network: str) -> bool:
+    """A network given as a file (a packing written by ``contactopt generate`` or any file ``contactopt.read``
+    takes): solved once, at its own size."""
+    return network not in NETWORKS
+
+
 def shape(network: str, contacts: float) -> tuple[int, ...]:
-    """Lattice dimensions giving about ``contacts`` contacts (the record holds the exact count)."""
+    """Lattice dimensions giving about ``contacts`` contacts (the record holds the exact count); () for a file."""
+    if is_file(network):
+        if not Path(network).exists():
+            raise SystemExit(f"static_scaling: no network {network!r} (choose from {', '.join(NETWORKS)}, or a file)")
+        return ()
     if network == "fig8":
         n = contacts / FIG8_CONTACTS_PER_DISK
         nx = max(2, round((1.5 * n) ** 0.5))
@@ -76,7 +87,7 @@ def shape(network: str, contacts: float) -> tuple[int, ...]:
     if network == "fcc":
         side = max(2, round((contacts / FCC_CONTACTS_PER_SPHERE) ** (1 / 3)))
         return side, side, max(2, round(contacts / FCC_CONTACTS_PER_SPHERE / side**2))
-    raise SystemExit(f"static_scaling: unknown network {network!r} (choose from {', '.join(NETWORKS)})")
+    raise AssertionError(network)
 
 
 def _peak_mib() -> float:
@@ -89,10 +100,24 @@ def _peak_mib() -> float:
 def build(network: str, dims: tuple[int, ...], mu: float) -> Any:
     from contactopt.library import fcc_network, fig8_network
 
+    if is_file(network):  # its own contact graph; mu > 0 on every contact with friction, none without
+        from contactopt import read
+
+        net = read(network)
+        return net.replace(mu=mu) if mu > 0 else net
     if network == "fig8":
         net = fig8_network(*dims)
         return net.replace(mu=mu) if mu > 0 else net
     return fcc_network(*dims, mu=mu)
+
+
+def _small(network: str) -> tuple[str, tuple[int, ...]]:
+    """A small lattice of the network's kind (a file: of its dimension), for warm-ups and backend checks."""
+    if is_file(network):
+        from contactopt import read
+
+        network = "fig8" if read(network).dim == 2 else "fcc"
+    return network, ((6, 6) if network == "fig8" else (4, 4, 4))
 
 
 def worker(method: str, network: str, dims: tuple[int, ...], mu: float, tol: float) -> dict[str, Any]:
@@ -101,8 +126,8 @@ def worker(method: str, network: str, dims: tuple[int, ...], mu: float, tol: flo
 
     form = FORMULATION.get(method, "nnls")
     friction = mu > 0
-    small = (6, 6) if network == "fig8" else (4, 4, 4)
-    solve_static(build(network, small, mu), formulation=form, method=method, friction=friction, tol=1e-3)
+    kind, small = _small(network)
+    solve_static(build(kind, small, mu), formulation=form, method=method, friction=friction, tol=1e-3)
     rss0 = _peak_mib()
     t0 = time.perf_counter()
     net = build(network, dims, mu)
@@ -159,8 +184,8 @@ def declined(method: str, network: str, mu: float) -> str | None:
     from contactopt.static import StaticProblem
     from contactopt.static.solve import _backend
 
-    small = (6, 6) if network == "fig8" else (4, 4, 4)
-    problem = StaticProblem.from_network(build(network, small, mu), friction=mu > 0)
+    kind, small = _small(network)
+    problem = StaticProblem.from_network(build(kind, small, mu), friction=mu > 0)
     try:
         reason: str | None = _backend(method).unsupported(problem, FORMULATION.get(method, "nnls"), method)
     except (OptionError, ImportError) as exc:
@@ -356,8 +381,8 @@ def exponents(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     keys = sorted({(r["network"], r["friction"], r["method"]) for r in records if r.get("table") == "sweep"})
     for net, fr, m in keys:
         rows = [r for r in records if (r.get("network"), r.get("friction"), r.get("method")) == (net, fr, m)
-                and r.get("table") == "sweep" and r.get("reached")]
-        if not rows:
+                and r.get("table") == "sweep" and r.get("reached") and r.get("target_contacts") is not None]
+        if not rows:  # not reached, or a file: one size, no exponent
             continue
         pts = [(r["n_contacts"], r["time"]) for r in rows]
         big = [r for r in rows if r["target_contacts"] >= 1e4]  # the target sizes from 1e4 on
@@ -498,7 +523,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.worker:
         m, net, dims, mu, tol = args.worker
-        print(json.dumps(worker(m, net, tuple(int(d) for d in dims.split(",")), float(mu), float(tol))))
+        print(json.dumps(worker(m, net, tuple(int(d) for d in dims.split(",") if d), float(mu), float(tol))))
         return 0
     if args.markdown:
         print(markdown(json.loads(Path(args.out).read_text())))
@@ -557,8 +582,8 @@ def main(argv: list[str] | None = None) -> int:
                                     "skipped": reason})
                     print(f"{network:5s} {fr:5s} {method:15s} skipped: {reason[:80]}", flush=True)
                     continue
-                for size in sizes:
-                    if size > caps.get(method, math.inf) or (mu > 0 and size > max_fr):
+                for size in ([None] if is_file(network) else sizes):
+                    if size is not None and (size > caps.get(method, math.inf) or (mu > 0 and size > max_fr)):
                         break
                     dims = shape(network, size)
                     r = run_worker(method, network, dims, mu, args.tol, args.budget)
