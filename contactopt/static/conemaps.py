@@ -114,7 +114,8 @@ def barrier_point(V: NDArray[np.float64], mu: NDArray[np.float64], eps: float,
     n, m = V.shape
     vn = V[:, 0]
     ray = mu <= 0 if m > 1 else np.ones(n, bool)
-    rn = 0.5 * (vn + np.sqrt(vn * vn + 4.0 * eps))
+    root = np.sqrt(vn * vn + 4.0 * eps)
+    rn = np.where(vn >= 0, 0.5 * (vn + root), 2.0 * eps / (root - vn))  # no cancellation for v_n << 0
     R = np.zeros((n, m))
     J = np.zeros((n, m, m))
     R[:, 0] = rn
