@@ -28,14 +28,14 @@ def _mean(r: np.ndarray) -> float:
     return float(r[r > 0].mean())
 
 
-@cases.parametrize(friction=False)
-def test_registered_frictionless_cases(case):
+@cases.parametrize()
+def test_registered_cases(case):
     net = case.network()
-    res = solve_static(net, "min_norm", "newton_amg", friction=False)
+    res = solve_static(net, "min_norm", "newton_amg", friction=case.friction)
     if case.feasible:
         assert res.status is Status.SOLVED, res.message
-        assert_admissible(net, res.r, friction=False)
-        ref = solve_static(net, "min_norm", "clarabel", friction=False)
+        assert_admissible(net, res.r, friction=case.friction)
+        ref = solve_static(net, "min_norm", "clarabel", friction=case.friction)
         assert float((res.r**2).sum()) <= float((ref.r**2).sum()) * (1 + 1e-6) + 1e-12
     else:
         assert res.status is Status.INFEASIBLE, res.message
@@ -130,20 +130,6 @@ def test_frictional_nearest_and_min_compliance():
     ref = solve_static(net, "min_compliance", "clarabel", friction=True, tol=1e-9, options=opts)
     assert res.status is Status.SOLVED and res.cone_violation() <= 1e-12
     assert np.abs(res.r - ref.r).max() <= 1e-3 * _mean(ref.r[:, 0])
-
-
-@cases.parametrize(friction=True)
-def test_registered_frictional_cases(case):
-    net = case.network()
-    res = solve_static(net, "min_norm", "newton_amg", friction=True)
-    if case.feasible:
-        assert res.status is Status.SOLVED, res.message
-        assert_admissible(net, res.r, friction=True)
-        ref = solve_static(net, "min_norm", "clarabel", friction=True)
-        assert float((res.r**2).sum()) <= float((ref.r**2).sum()) * (1 + 1e-6) + 1e-12
-    else:
-        assert res.status is Status.INFEASIBLE, res.message
-        assert res.mechanism is not None
 
 
 def test_callback_sees_both_phases_and_can_stop():

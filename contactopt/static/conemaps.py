@@ -39,6 +39,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ._kernels import project_cones
+
 __all__ = ["project", "barrier_point"]
 
 _NEWTON_CAP = 60
@@ -56,28 +58,31 @@ def _frame(V: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.floa
     return V[:, 0], s, e
 
 
-def project(V: NDArray[np.float64], mu: NDArray[np.float64]
-            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Projection of every row of ``V`` (n, m) on its cone and the Jacobian (module docstring).
+def project(V: NDArray[np.float64], mu: NDArray[np.float64], jacobian: bool = True
+            ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Projection of every row of ``V`` (n, m) on its cone and, if ``jacobian``, its Jacobian (module docstring).
+
+    The projection is the transfer kernels' own (:func:`contactopt.static._kernels.project_cones`).
 
     Returns
     -------
     P : (n, m) ndarray
-    J : (n, m, m) ndarray
+    J : (n, m, m) ndarray, or None
     """
+    P = project_cones(V, mu)
+    if not jacobian:
+        return P, None
     n, m = V.shape
     if m == 1:
-        return np.maximum(V, 0.0), (V > 0).astype(float)[:, :, None]
+        return P, (V > 0).astype(float)[:, :, None]
     vn, s, e = _frame(V)
     c = 1.0 / np.sqrt(1.0 + mu * mu)
     sn = mu * c
-    a1 = vn * sn - s * c
     a2 = vn * c + s * sn
     polar = a2 <= 0
-    inside = (a1 >= 0) & ~polar
+    inside = (vn * sn - s * c >= 0) & ~polar
     edge = ~inside & ~polar
     u2 = np.concatenate([c[:, None], sn[:, None] * e], axis=1)
-    P = np.where(inside[:, None], V, np.where(edge[:, None], a2[:, None] * u2, 0.0))
     J = np.zeros((n, m, m))
     J[inside] = np.eye(m)
     Je = u2[:, :, None] * u2[:, None, :]
@@ -89,9 +94,10 @@ def project(V: NDArray[np.float64], mu: NDArray[np.float64]
 
 
 def barrier_point(V: NDArray[np.float64], mu: NDArray[np.float64], eps: float,
-                  start: NDArray[np.float64] | None = None
-                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The barrier point ``r_eps(v)`` of every row of ``V`` (n, m), its Jacobian, and the log of the barrier argument.
+                  start: NDArray[np.float64] | None = None, jacobian: bool = True
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.float64]]:
+    """The barrier point ``r_eps(v)`` of every row of ``V`` (n, m), its Jacobian (if ``jacobian``), and the log of
+    the barrier argument.
 
     Parameters
     ----------
@@ -102,11 +108,13 @@ def barrier_point(V: NDArray[np.float64], mu: NDArray[np.float64], eps: float,
         Barrier weight, > 0.
     start : (n, m) ndarray, optional
         Warm start (rows strictly inside their cones are used, the others restarted).
+    jacobian : bool
+        Whether to compute the Jacobian (a line search needs only the point).
 
     Returns
     -------
     R : (n, m) ndarray
-    J : (n, m, m) ndarray
+    J : (n, m, m) ndarray, or None
     logq : (n,) ndarray
         ``log(mu^2 r_n^2 - ||r_t||^2)`` (``log r_n`` where the cone is a ray), so that
         ``eps * logq.sum()`` is the barrier term of the dual function.
@@ -117,9 +125,11 @@ def barrier_point(V: NDArray[np.float64], mu: NDArray[np.float64], eps: float,
     root = np.sqrt(vn * vn + 4.0 * eps)
     rn = np.where(vn >= 0, 0.5 * (vn + root), 2.0 * eps / (root - vn))  # no cancellation for v_n << 0
     R = np.zeros((n, m))
-    J = np.zeros((n, m, m))
     R[:, 0] = rn
-    J[:, 0, 0] = 1.0 / (1.0 + eps / (rn * rn))
+    J = None
+    if jacobian:
+        J = np.zeros((n, m, m))
+        J[:, 0, 0] = 1.0 / (1.0 + eps / (rn * rn))
     logq = np.log(rn)
     if m == 1 or ray.all():
         return R, J, logq
@@ -129,6 +139,9 @@ def barrier_point(V: NDArray[np.float64], mu: NDArray[np.float64], eps: float,
     a, b = _reduced_newton(vn, s, mu2, eps, None if start is None else start[cone], e)
     q = mu2 * a * a - b * b
     Rc = np.concatenate([a[:, None], b[:, None] * e], axis=1)
+    R[cone], logq[cone] = Rc, np.log(q)
+    if J is None:
+        return R, J, logq
     # Jacobian (I + eps nabla^2 B)^-1, B = -log q: nabla^2 B = -nabla^2 q / q + nabla q nabla q^T / q^2
     gq = np.concatenate([(2.0 * mu2 * a)[:, None], -2.0 * Rc[:, 1:]], axis=1)
     hq = np.full((cone.size, m), -2.0)
@@ -136,7 +149,7 @@ def barrier_point(V: NDArray[np.float64], mu: NDArray[np.float64], eps: float,
     M = eps * gq[:, :, None] * gq[:, None, :] / (q * q)[:, None, None]
     idx = np.arange(m)
     M[:, idx, idx] += 1.0 - eps * hq / q[:, None]
-    R[cone], J[cone], logq[cone] = Rc, _inverse(M), np.log(q)
+    J[cone] = _inverse(M)
     return R, J, logq
 
 

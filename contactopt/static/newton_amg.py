@@ -142,7 +142,8 @@ __all__ = ["OPTIONS", "ITERATES", "MAX_ITER", "SWITCH", "REUSE", "unsupported", 
 ITERATES = True
 
 OPTIONS = {
-    "switch": "phase 1 -> 2 when the complementarity r.s/n falls below this times the mean force (default 1e-4)",
+    "switch": "phase 1 -> 2 when the complementarity r.s/n (with friction: the barrier weight) falls below this "
+              "times the mean force (default 1e-4)",
     "max_cg": "conjugate-gradient iterations per linear solve (default 300)",
     "reuse": "keep an AMG hierarchy for later matrices while CG needs at most this many times the iterations "
              "per decade it needed right after the set-up (default REUSE; 0: a set-up for every matrix)",
@@ -190,7 +191,8 @@ def unsupported(problem: StaticProblem, formulation: str, method: str) -> str | 
 
 
 class _Laplacian:
-    """``A(D) = H diag(D) H^T + shift I`` and conjugate gradients preconditioned by an AMG hierarchy.
+    """``A(D) = H D H^T + shift I`` (``D`` diagonal, or block diagonal with friction) and conjugate gradients
+    preconditioned by an AMG hierarchy; a sparse LU instead where CG has failed on a small system.
 
     The hierarchy is that of the present ``A`` or, with ``reuse`` > 0, of an
     earlier one, kept while CG needs at most ``reuse`` times the iterations
@@ -281,9 +283,10 @@ def _block_diagonal(D: NDArray[np.float64]) -> sp.spmatrix:
     if D.ndim == 1:
         return sp.diags(D)
     n, m, _ = D.shape
-    k = np.arange(n * m).reshape(n, m)
-    rows, cols = np.broadcast_to(k[:, :, None], D.shape), np.broadcast_to(k[:, None, :], D.shape)
-    return sp.csr_matrix((D.ravel(), (rows.ravel(), cols.ravel())), shape=(n * m, n * m))
+    return sp.bsr_matrix((D, np.arange(n), np.arange(n + 1)), shape=(n * m, n * m))
+
+
+_Trial = tuple[float, NDArray[np.float64], NDArray[np.float64] | None, NDArray[np.float64]]
 
 
 class _Dual:
@@ -304,21 +307,24 @@ class _Dual:
         self.mu = problem.mu * self.sw[:, 1] / self.sw[:, 0] if m > 1 else np.zeros(n)
         self.origin = self.sw * rho.reshape(n, m)
 
-    def __call__(self, x: NDArray[np.float64], eps: float = 0.0, start: NDArray[np.float64] | None = None
-                 ) -> tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """``Phi(x)`` (with ``eps sum log q`` for eps > 0), ``r(x)``, its Jacobian (a diagonal (n,) without friction,
-        else (n, m, m) blocks) and the point in ``y`` coordinates (a warm start for the next barrier call)."""
+    def __call__(self, x: NDArray[np.float64], eps: float = 0.0, start: NDArray[np.float64] | None = None,
+                 jacobian: bool = True) -> _Trial:
+        """``Phi(x)`` (with ``eps sum log q`` for eps > 0), ``r(x)``, its Jacobian if ``jacobian`` (a diagonal (n,)
+        without friction, else (n, m, m) blocks; None if not asked for) and the point in ``y`` coordinates (a warm
+        start for the next barrier call)."""
         a = self.HT @ x
         V = self.origin + a.reshape(self.shape) / self.sw
         if eps > 0:
-            Y, Jy, logq = conemaps.barrier_point(V, self.mu, eps, start)
+            Y, Jy, logq = conemaps.barrier_point(V, self.mu, eps, start, jacobian)
             barrier = eps * float(logq.sum())
         else:
-            Y, Jy = conemaps.project(V, self.mu)
+            Y, Jy = conemaps.project(V, self.mu, jacobian)
             barrier = 0.0
         r = (Y / self.sw).ravel()
-        J = Jy / (self.sw[:, :, None] * self.sw[:, None, :])
         phi = float(a @ r - 0.5 * (self.w * (r - self.rho) ** 2).sum()) + barrier + float(self.F @ x)
+        if Jy is None:
+            return phi if np.isfinite(Y).all() else np.inf, r, None, Y
+        J = Jy / (self.sw[:, :, None] * self.sw[:, None, :])
         if not np.isfinite(J).all():  # the barrier argument underflowed: no step may end here
             phi = np.inf
         return phi, r, (J[:, 0, 0] if self.shape[1] == 1 else J), Y
@@ -403,9 +409,10 @@ def solve(
         rtol = float(np.clip((gnorm / previous) ** 2 if np.isfinite(previous) else _NEWTON_RTOL, 1e-10, _NEWTON_RTOL))
         rtol = min(_NEWTON_RTOL, max(rtol, 0.1 * tol * problem.mean_normal(r) / max(gnorm, 1e-300)))
         previous = gnorm
+        assert J is not None  # every accepted point of phase 2 carries its Jacobian
         lap.set(J, shift)
         d = lap.solve(-g, rtol)
-        t, trial = _line_search(dual, x, d, phi, float(g @ d), 0.0, None)
+        t, trial = _line_search(dual, x, d, phi, float(g @ d), 0.0, None, True)
         if trial is None:
             # a singular Newton matrix (DOFs whose contacts all opened): damp it (Levenberg--Marquardt)
             shift *= 1e3
@@ -422,12 +429,10 @@ def solve(
     return RawSolution(r, status, message, it, info)
 
 
-_Trial = tuple[float, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
-
-
 def _line_search(dual: _Dual, x: NDArray[np.float64], d: NDArray[np.float64], phi: float, slope: float,
-                 eps: float, start: NDArray[np.float64] | None) -> tuple[float, _Trial | None]:
-    """Armijo backtracking on the dual along ``d``: the step and the dual at ``x + t d``, or (0, None) when it fails.
+                 eps: float, start: NDArray[np.float64] | None, jacobian: bool) -> tuple[float, _Trial | None]:
+    """Armijo backtracking on the dual along ``d``: the step and the dual at ``x + t d`` (with its Jacobian if
+    ``jacobian``), or (0, None) when it fails.
 
     The round-off of ``Phi`` (a sum over all contacts) is slack: near the solution the decrease falls below what
     double precision resolves (seen at 10^6 contacts, residual 1.5e-6).
@@ -436,7 +441,7 @@ def _line_search(dual: _Dual, x: NDArray[np.float64], d: NDArray[np.float64], ph
         return 0.0, None
     t = 1.0
     while t >= _T_MIN:
-        trial = dual(x + t * d, eps, start)
+        trial = dual(x + t * d, eps, start, jacobian)
         if trial[0] <= phi + 1e-4 * t * slope + 1e-14 * abs(phi):
             return t, trial
         t *= 0.5
@@ -489,9 +494,11 @@ def _barrier_path(problem: StaticProblem, lap: _Laplacian, dual: _Dual, w: NDArr
         target = switch * problem.mean_normal(r)
         if eps <= target and (problem.equilibrium_residual(r) <= BARRIER_RESIDUAL or eps <= 1e-4 * target):
             break
+        assert J is not None  # asked for at every new eps
         lap.set(J)
         d = lap.solve(-g, _PHASE1_RTOL)
-        t, trial = _line_search(dual, x, d, phi, float(g @ d), eps, Y)
+        # the Jacobian is needed at the next eps only: the line search evaluates points
+        t, trial = _line_search(dual, x, d, phi, float(g @ d), eps, Y, False)
         if trial is None:
             break
         x, Y = x + t * d, trial[3]
