@@ -20,6 +20,9 @@ Usage::
 
     python benchmarks/static_dem.py                  # every sample, every run
     python benchmarks/static_dem.py --samples lammps_2d_N500,liggghts_walls_3d --max-iter 5000
+    contactopt generate isotropic --n 3000 --seed 0 --out iso3000.npz   # a periodic random packing
+    python benchmarks/static_dem.py --runs clarabel:min_norm,newton_amg:min_norm --files iso3000.npz \
+        --out benchmarks/results/static_dem_newton_amg.json
 """
 
 from __future__ import annotations
@@ -41,19 +44,21 @@ RUNS = (
     ("highs", "feasibility"),
     ("transfer_accel", "nnls"),
     ("transfer", "nnls"),
+    ("clarabel", "min_norm"),
+    ("newton_amg", "min_norm"),
 )
 ITERATIVE = {"transfer", "transfer_accel"}
 TOL = 1e-6
 
 
-def run_sample(name: str, max_iter: int) -> list[dict[str, Any]]:
-    """Every run of :data:`RUNS` on one sample; one record each."""
+def run_sample(name: str, net: Any, max_iter: int, runs: tuple[tuple[str, str], ...] = RUNS
+               ) -> list[dict[str, Any]]:
+    """The reference and every other run of ``runs`` on one network; one record each."""
     import contactopt as co
     from contactopt.errors import OptionError
 
-    net = co.read(DATA / SAMPLES[name])
     rows: list[dict[str, Any]] = []
-    for method, form in RUNS:
+    for method, form in (RUNS[0], *(run for run in runs if run != RUNS[0])):
         row: dict[str, Any] = {"sample": name, "method": method, "formulation": form, "n_particles": net.n_particles,
                                "n_contacts": net.n_contacts, "dim": net.dim}
         t0 = time.perf_counter()
@@ -103,11 +108,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--samples", default=",".join(SAMPLES), help=f"comma-separated, of {', '.join(SAMPLES)}")
     ap.add_argument("--max-iter", type=int, default=20000, help="sweep cap of the iterative methods")
     ap.add_argument("--out", default=str(RESULTS), help="JSON output file")
+    ap.add_argument("--runs", default="", help="comma-separated METHOD:FORMULATION of the runs (default all: "
+                    + ", ".join(f"{m}:{f}" for m, f in RUNS) + "); the reference clarabel:feasibility always runs")
+    ap.add_argument("--files", default="", help="comma-separated packing files to run beside the samples "
+                    "(e.g. a protocol's network from contactopt generate)")
     args = ap.parse_args(argv)
     names = [s for s in args.samples.split(",") if s]
     unknown = sorted(set(names) - set(SAMPLES))
     if unknown:
         ap.error(f"unknown sample(s) {unknown}; known: {', '.join(SAMPLES)}")
+    runs = RUNS
+    if args.runs:
+        runs = tuple(tuple(r.split(":", 1)) for r in args.runs.split(",") if r)  # type: ignore[misc]
+        bad = [f"{m}:{f}" for m, f in runs if (m, f) not in RUNS]
+        if bad:
+            ap.error(f"unknown run(s) {bad}; known: {', '.join(f'{m}:{f}' for m, f in RUNS)}")
     import contactopt as co
     from contactopt.library import random_network
 
@@ -115,9 +130,11 @@ def main(argv: list[str] | None = None) -> int:
     for method in ("transfer", "transfer_accel", "clarabel"):  # numba compile / cache load, solver imports
         co.solve_static(warm, "nnls", method=method, friction=True, max_iter=50)
     rows: list[dict[str, Any]] = []
-    for name in names:
+    networks = [(name, DATA / SAMPLES[name]) for name in names]
+    networks += [(Path(f).stem, Path(f)) for f in args.files.split(",") if f]
+    for name, path in networks:
         t0 = time.perf_counter()
-        rows.extend(run_sample(name, args.max_iter))
+        rows.extend(run_sample(name, co.read(path), args.max_iter, runs))
         print(f"{name}: done in {time.perf_counter() - t0:.1f} s", file=sys.stderr, flush=True)
     print(table(rows))
     write_atomic(Path(args.out), {"created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 import contactopt as co
 from contactopt import library, solve_static
@@ -170,5 +172,41 @@ def test_failing_cg_falls_back_to_a_factorisation():
     res = solve_static(net, "min_norm", "newton_amg", friction=True, tol=1e-8, options={"max_cg": 1})
     assert res.status is Status.SOLVED
     assert res.info["direct_solves"] > 0 and res.info["amg_setups"] == 1
+    # the factors of one matrix precondition CG on the next ones: fewer factorisations than solves
+    assert 1 <= res.info["factorisations"] < res.info["direct_solves"]
     ref = solve_static(net, "min_norm", "clarabel", friction=True, tol=1e-8)
     assert np.abs(res.r - ref.r).max() <= 1e-3 * _mean(ref.r[:, 0])
+
+
+def test_factorisation_keeps_the_dense_rows_of_a_periodic_cell_cheap():
+    """The strain DOFs of a stress-controlled periodic cell couple every contact (dense rows of H); the
+    symmetric minimum-degree ordering keeps them last: the factor solves to round-off with less fill than
+    scipy's default ordering."""
+    from contactopt.static.newton_amg import _factorise
+    from contactopt.static.problem import StaticProblem
+
+    net = library.random_network(n=216, dim=3, seed=1, mu=0.4, boundary="periodic")
+    H = StaticProblem.from_network(net, friction=True).H.tocsr()
+    assert np.diff(H.indptr).max() == 3 * net.n_contacts  # a strain row touches every contact
+    A = (H @ H.T).tocsr()
+    A = (A + 1e-3 * A.diagonal().mean() * sp.identity(A.shape[0])).tocsr()
+    lu = _factorise(A)
+    b = np.arange(A.shape[0], dtype=float)
+    assert np.linalg.norm(A @ lu.solve(b) - b) <= 1e-8 * np.linalg.norm(b)
+    default = spla.splu(A.tocsc())
+    assert lu.L.nnz + lu.U.nnz < default.L.nnz + default.U.nnz
+
+
+def test_the_solve_does_not_depend_on_numpy_global_random_state():
+    """pyamg draws its spectral-radius start vectors from np.random: the set-up seeds it and restores the
+    caller's stream, so the same network gives the same forces whatever ran before."""
+    net = library.fcc_network(3, 3, 3, mu=0.3)
+    answers = []
+    for seed in (1, 2):
+        np.random.seed(seed)  # noqa: NPY002 (the legacy stream pyamg reads)
+        before = np.random.get_state()[1].copy()  # noqa: NPY002
+        res = solve_static(net, "min_norm", "newton_amg", friction=True, tol=1e-8)
+        assert np.array_equal(np.random.get_state()[1], before)  # noqa: NPY002
+        answers.append((res.iterations, res.info["cg_iterations"], res.r))
+    assert answers[0][:2] == answers[1][:2]
+    assert np.array_equal(answers[0][2], answers[1][2])

@@ -104,12 +104,19 @@ reduce the CG iterations (16.8 s against 17.3 s). On the small disordered
 DEM samples of tests/data the AMG preconditioner of their walls and rattlers
 lets CG fail (300 iterations without reaching its tolerance): from the first
 failure on, a system of at most :data:`DIRECT_MAX` DOFs is factorised (sparse
-LU) instead. Measured (``min_norm`` to 1e-6): lammps_3d_N500 ended at the
-200-iteration cap (77.5 s) and is solved in 11.0 s, liggghts_walls_3d took
-28.3 s and takes 8.7 s; every sample is solved, in 1.0 to 11 s, against
-Clarabel's 0.06 to 1.1 s: on such packings the semismooth phase changes many
-contact states (up to 53 steps). It is the method for large networks
-(docs/static.md, "Scaling").
+LU, :func:`_factorise`) instead, and the factors of one matrix precondition CG
+on the next ones until CG needs more iterations than :data:`REFACTOR_CG` allows.
+Measured (``min_norm`` to 1e-6): lammps_3d_N500 ended at the 200-iteration cap
+(77.5 s) without the fallback; with it, it is solved in 4.8 s (32
+factorisations for 75 solves), liggghts_walls_3d in 7.0 s (31 for 110); every
+sample is solved, in 1.0 to 7.0 s, against Clarabel's 0.03 to 1.1 s: on such
+packings the semismooth phase changes many contact states (up to 140 steps).
+It is the method for large networks (docs/static.md, "Scaling").
+
+The AMG set-up seeds numpy's global generator (:data:`AMG_SEED`, the caller's
+state restored after it): pyamg draws the start vectors of its spectral-radius
+estimates from it, so a solve would otherwise depend on what ran before it
+(forces differing at round-off, iteration counts by tens on the DEM samples).
 
 References
 ----------
@@ -173,6 +180,20 @@ DIRECT_MAX = 20_000
 """Systems with at most this many DOFs that CG fails to solve are solved by a sparse LU factorisation instead
 (module docstring, "Friction")."""
 
+AMG_SEED = 0
+"""Seed of the random start vectors of pyamg's spectral-radius estimates (set-up of the hierarchy)."""
+
+REFACTOR_CG = 10
+"""In direct mode the factors of an earlier matrix precondition CG on the next ones; a new factorisation when CG
+needs more than this many iterations, or more than a quarter of the factorisation's flops in CG iterations with
+the factors if that allows more (:func:`_factorisation_cost`; a count, so that the path of a solve does not depend
+on the clock). SuperLU factorises at about twice the flop rate of its solves (time ratios factorisation / CG
+iteration 162 and 50 where the flop ratios are 343 and 64, on the periodic random packing of docs/static.md and
+lammps_3d_N500), so the quarter is about half the factorisation's time. Measured on that packing (factorisations
+of systems, seconds in direct solves of the whole solve; a second job on the machine): a factorisation per system
+52 of 52, 126 s of 137 s; a cap of 10 iterations 40 of 48, 98 of 115 s; half the factorisation's time (clocked)
+19 of 40, 84 of 99 s; this rule, on the idle machine, 19 of 40, 66 of 75 s."""
+
 _SHIFT = 1e-12
 _NEWTON_RTOL = 1e-2  # CG forcing cap; with 0.1, Newton stalled at 1e5 contacts (74 iterations, 40 s, against 22, 19 s)
 _PHASE1_RTOL = 1e-2  # interior-point directions need little accuracy (measured: 0.8x the time of 1e-3, 40k contacts)
@@ -209,6 +230,8 @@ class _Laplacian:
         self.keep = False  # the next set() keeps ml
         self.fresh_rate = np.inf  # CG iterations per decade right after the last set-up
         self.direct = False  # CG failed on a small system: factorise from now on
+        self.lu: Any = None  # the last factors (scipy SuperLU) in direct mode
+        self.lu_cost = 0.0  # their factorisation's flops over those of one CG iteration with them
 
     def set(self, D: NDArray[np.float64], shift: float = _SHIFT) -> None:
         """Assemble ``A(D)`` with ``shift`` times its mean diagonal added; set up its AMG hierarchy unless
@@ -231,8 +254,15 @@ class _Laplacian:
         import pyamg
 
         t0 = time.perf_counter()
-        self.ml = pyamg.smoothed_aggregation_solver(self.A, B=self.B, symmetry="symmetric", max_coarse=100,
-                                                    coarse_solver="pinv")
+        # pyamg estimates spectral radii from np.random's global stream: seeded here, so that a solve does not
+        # depend on what ran before it, and the caller's stream is left as it was
+        state = np.random.get_state()  # noqa: NPY002 (pyamg reads the legacy global stream)
+        np.random.seed(AMG_SEED)  # noqa: NPY002
+        try:
+            self.ml = pyamg.smoothed_aggregation_solver(self.A, B=self.B, symmetry="symmetric", max_coarse=100,
+                                                        coarse_solver="pinv")
+        finally:
+            np.random.set_state(state)  # noqa: NPY002
         self.stale = False
         self.fresh_rate = np.inf
         self.info["amg_setups"] += 1
@@ -251,31 +281,72 @@ class _Laplacian:
         self.info["cg_iterations"] += count[0]
         return np.asarray(x), count[0], flag == 0
 
-    def _direct(self, b: NDArray[np.float64]) -> NDArray[np.float64]:
+    def _direct(self, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
+        """``A^-1 b`` to ``rtol`` by CG preconditioned with the LU factors of an earlier ``A`` (the iterations
+        :data:`REFACTOR_CG` allows), else exactly by the factors of this ``A``, kept for the next ones."""
         assert self.A is not None
         t0 = time.perf_counter()
-        x = np.asarray(spla.spsolve(self.A.tocsc(), b))
+        x = None
+        if self.lu is not None:
+            count = [0]
+
+            def tick(_: Any) -> None:
+                count[0] += 1
+
+            pre = spla.LinearOperator(self.A.shape, matvec=self.lu.solve, dtype=float)
+            budget = max(REFACTOR_CG, int(0.25 * self.lu_cost))
+            x, flag = spla.cg(self.A, b, rtol=rtol, M=pre, maxiter=budget, callback=tick)
+            self.info["cg_iterations"] += count[0]
+            if flag != 0:
+                x = None
+        if x is None:
+            self.lu = _factorise(self.A)
+            x = self.lu.solve(b)
+            self.lu_cost = _factorisation_cost(self.lu, self.A)
+            self.info["factorisations"] += 1
         self.info["direct_solves"] += 1
         self.info["seconds"]["direct"] += time.perf_counter() - t0
-        return x
+        return np.asarray(x)
 
     def solve(self, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
-        """``A^-1 b`` by preconditioned CG to ``rtol`` (at most ``max_cg`` iterations); by a sparse LU
-        factorisation from the first failure of CG on when the system is small (:data:`DIRECT_MAX`)."""
+        """``A^-1 b`` by preconditioned CG to ``rtol`` (at most ``max_cg`` iterations); from the first failure of
+        CG on, when the system is small (:data:`DIRECT_MAX`), by sparse LU factors (:meth:`_direct`)."""
         if self.direct:
-            return self._direct(b)
+            return self._direct(b, rtol)
         x, n_cg, ok = self._cg(b, rtol)
         if self.stale and not ok:  # the kept hierarchy no longer does: set one up for this A and solve again
             self._setup()
             x, n_cg, ok = self._cg(b, rtol)
         if not ok and self.H.shape[0] <= DIRECT_MAX:  # AMG fails on some small disordered packings: factorise
             self.direct = True
-            return self._direct(b)
+            return self._direct(b, rtol)
         rate = n_cg / max(1.0, -np.log10(rtol))
         if not self.stale:
             self.fresh_rate = min(self.fresh_rate, rate)
         self.keep = self.reuse > 0 and rate <= self.reuse * self.fresh_rate
         return x
+
+
+def _factorisation_cost(lu: Any, A: sp.csr_matrix) -> float:
+    """Flops of the factorisation (``sum_j nnz(L_j)^2`` over the columns of L) over those of one CG iteration
+    preconditioned with it (``2 nnz(L + U) + nnz(A)``): a count, so the solve does not depend on the clock."""
+    counts = np.diff(lu.L.indptr).astype(float)
+    return float(counts @ counts) / (2.0 * (lu.L.nnz + lu.U.nnz) + A.nnz)
+
+
+def _factorise(A: sp.csr_matrix) -> Any:
+    """Sparse LU of the SPD ``A``: minimum degree on ``A + A^T`` (symmetric mode, diagonal pivots), which keeps
+    the dense rows of a periodic cell's strain DOFs last; partial pivoting and COLAMD only if a pivot vanishes.
+
+    Measured on a periodic random packing (3000 spheres, mu 0.4, 18 006 DOFs, 7.1e5 nonzeros): 1.8 s and
+    1.2e7 factor entries, against 12.8 s for ``spsolve``'s default (COLAMD, 7.1 s and 3.0e7 entries with the
+    symmetric mode).
+    """
+    Ac = A.tocsc()
+    try:
+        return spla.splu(Ac, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    except RuntimeError:  # an exactly zero pivot on the diagonal
+        return spla.splu(Ac)
 
 
 def _block_diagonal(D: NDArray[np.float64]) -> sp.spmatrix:
@@ -370,6 +441,7 @@ def solve(
     cap = MAX_ITER if max_iter is None else int(max_iter)
     info: dict[str, Any] = {"objective_used": used, "phase1_iterations": 0, "phase2_iterations": 0,
                             "cg_iterations": 0, "amg_setups": 0, "amg_reuses": 0, "direct_solves": 0,
+                            "factorisations": 0,
                             "seconds": {"assembly": 0.0, "amg_setup": 0.0, "cg": 0.0, "direct": 0.0}}
     lap = _Laplacian(H, _near_null_space(problem), int(options.get("max_cg", 300)),
                      float(options.get("reuse", REUSE)), info)
