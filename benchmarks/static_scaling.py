@@ -573,12 +573,14 @@ def main(argv: list[str] | None = None) -> int:
     t_before = reference("before")
     print(HEAD, flush=True)
     for network in networks:
+        # a file is recorded by its name, with its path beside it
+        name, source = (Path(network).stem, {"file": network}) if is_file(network) else (network, {})
         for mu in mus:
             fr = "on" if mu > 0 else "off"
             for method in methods:
                 reason = declined(method, network, mu)
                 if reason is not None:
-                    records.append({"network": network, "friction": fr, "method": method, "table": "sweep",
+                    records.append({"network": name, **source, "friction": fr, "method": method, "table": "sweep",
                                     "skipped": reason})
                     print(f"{network:5s} {fr:5s} {method:15s} skipped: {reason[:80]}", flush=True)
                     continue
@@ -587,7 +589,7 @@ def main(argv: list[str] | None = None) -> int:
                         break
                     dims = shape(network, size)
                     r = run_worker(method, network, dims, mu, args.tol, args.budget)
-                    r.update(network=network, friction=fr, method=method, table="sweep", dims=list(dims),
+                    r.update(network=name, **source, friction=fr, method=method, table="sweep", dims=list(dims),
                              target_contacts=size, mu=mu)
                     r["ratio"] = r["time"] / t_before if (t_before and r.get("reached")) else None
                     records.append(r)
