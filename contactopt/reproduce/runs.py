@@ -81,7 +81,7 @@ SIZES: dict[str, Sizes] = {
                    bounds_sample=100),
 }
 """``small``: every figure in minutes on 2 cores (``reproduce all --size small`` in at most 15 min is the
-target; docs/reproduce.md says what is missing); ``paper``: the paper's sizes (hours by contact dynamics;
+target, met: docs/reproduce.md); ``paper``: the paper's sizes (hours by contact dynamics;
 resumable). Both solve their contact-dynamics steps to the engine's 1e-6: at 1e-4 the stopping rule's
 force residual (1e-3 <N> on the worst particle) is out of reach of the step solutions, and the 3D runs
 never stop (docs/reproduce.md)."""
