@@ -202,11 +202,13 @@ def test_the_solve_does_not_depend_on_numpy_global_random_state():
     caller's stream, so the same network gives the same forces whatever ran before."""
     net = library.fcc_network(3, 3, 3, mu=0.3)
     answers = []
+    outer = np.random.get_state()  # noqa: NPY002 (restored below: other tests never see these seeds)
     for seed in (1, 2):
         np.random.seed(seed)  # noqa: NPY002 (the legacy stream pyamg reads)
         before = np.random.get_state()[1].copy()  # noqa: NPY002
         res = solve_static(net, "min_norm", "newton_amg", friction=True, tol=1e-8)
         assert np.array_equal(np.random.get_state()[1], before)  # noqa: NPY002
         answers.append((res.iterations, res.info["cg_iterations"], res.r))
+    np.random.set_state(outer)  # noqa: NPY002
     assert answers[0][:2] == answers[1][:2]
     assert np.array_equal(answers[0][2], answers[1][2])
