@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 import signal
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -133,3 +136,29 @@ def test_small_size_meets_the_acceptance(tmp_path: Path) -> None:
     rep = reproduce("all", size="small", out=tmp_path, log=print)
     rows = [r for r in rep.sections[1].rows if r.quantity.startswith(("beta", "weak"))]
     assert len(rows) == 4 and all(r.agrees for r in rows), [(r.system, r.quantity, r.value) for r in rows]
+
+
+def test_ctrl_c_with_workers_starts_no_queued_run(tmp_path: Path) -> None:
+    """Ctrl-C (SIGINT to the parent and its workers) while two workers make the first two of three runs: both
+    write their checkpoints, and the third run, already queued to a worker, is never started."""
+    out = tmp_path / "c"
+
+    def interrupt_when_running() -> None:
+        deadline = time.monotonic() + 120.0
+        while time.monotonic() < deadline and not all(
+                (out / "networks" / key).is_dir() for key in ("shear_cd_A", "shear_cd_B")):
+            time.sleep(0.02)
+        time.sleep(0.5)
+        for child in multiprocessing.active_children():
+            os.kill(child.pid, signal.SIGINT)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    thread = threading.Thread(target=interrupt_when_running, daemon=True)
+    thread.start()
+    with pytest.raises(Interrupted, match="--resume"):
+        reproduce("fig7", size=TINY, out=out, log=quiet, workers=2)
+    thread.join()
+    for key in ("shear_cd_A", "shear_cd_B"):
+        assert (out / "checkpoints" / f"{key}.npz").is_file()
+        assert not (out / "networks" / f"{key}.json").exists()
+    assert not (out / "networks" / "shear_cd_C").exists() and not (out / "checkpoints" / "shear_cd_C.npz").exists()

@@ -203,12 +203,17 @@ class Runs:
         todo.sort(key=lambda s: (s.engine != "cd", -getattr(s.protocol, "n", 0)))
         self.log(f"making {len(todo)} runs on {workers} worker processes: {', '.join(s.key for s in todo)}")
         ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods() else None)
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        stop = ctx.Event()
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(stop,)) as pool:
             futures = [pool.submit(_make_in_worker, self.out, self.seed, self.resume, s) for s in todo]
             try:
                 for f in futures:
                     f.result()
-            except KeyboardInterrupt:  # the workers got the SIGINT too and are writing their checkpoints
+            except (KeyboardInterrupt, Interrupted):
+                # the workers got the SIGINT too and are writing their checkpoints; a run already queued to a
+                # worker cannot be cancelled, so the workers are told not to start it
+                stop.set()
                 pool.shutdown(wait=True, cancel_futures=True)
                 raise Interrupted("interrupted; the checkpoints are written (rerun with --resume to continue)"
                                   ) from None
@@ -269,9 +274,31 @@ def _log_stderr(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
 
+_STOP: Any = None
+"""In a worker process: the event by which :meth:`Runs.prefetch` says that no run may start."""
+_WORKER_INTERRUPTED = False
+"""In a worker process: a run of this worker was interrupted (Ctrl-C), so it starts no other."""
+
+
+def _init_worker(stop: Any) -> None:
+    global _STOP
+    _STOP = stop
+
+
 def _make_in_worker(out: Path, seed: int, resume: bool, spec: RunSpec) -> str:
-    """Make one run in a worker process (:meth:`Runs.prefetch`); its files are the result."""
-    Runs(out, seed=seed, resume=resume, log=_log_stderr).get(spec)
+    """Make one run in a worker process (:meth:`Runs.prefetch`); its files are the result.
+
+    After a Ctrl-C (this worker's run interrupted, or the parent's stop event set) a run queued to the
+    worker is not started.
+    """
+    global _WORKER_INTERRUPTED
+    if _WORKER_INTERRUPTED or (_STOP is not None and _STOP.is_set()):
+        raise Interrupted(f"{spec.key}: not started (interrupted)")
+    try:
+        Runs(out, seed=seed, resume=resume, log=_log_stderr).get(spec)
+    except (Interrupted, KeyboardInterrupt):  # KeyboardInterrupt: a SIGINT before the run's own handler was set
+        _WORKER_INTERRUPTED = True
+        raise
     return spec.key
 
 
