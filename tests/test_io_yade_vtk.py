@@ -583,3 +583,20 @@ def test_own_vtk_round_trip_walls(tmp_path: Path) -> None:
     with pytest.raises(FormatError, match=r"boundary body \d+'s contacts have different normals \(a cylinder\?\); the "
                                           "VTK file holds no boundary geometry"):
         read(sq)
+
+
+def test_own_vtk_keeps_the_force_unit(tmp_path: Path) -> None:
+    """The title line holds the force unit (LMGC90 2D forces are per unit thickness, N/m); a file written
+    without it reads in N, and says so."""
+    src = read(DATA.parent / "lmgc90_2d_N1000")
+    assert src.force_unit == "N/m"
+    path = cio.write(src, tmp_path / "unit.vtk")
+    back = read(path)
+    assert back.force_unit == "N/m"
+    assert not any("force unit" in item for item in back.meta["not_in_file"])
+    text = path.read_text().split("\n")
+    text[1] = text[1].replace("forces in N/m, ", "")
+    old = tmp_path / "old.vtk"
+    old.write_text("\n".join(text))
+    legacy = read(old)
+    assert legacy.force_unit == "N" and "force unit (N assumed)" in legacy.meta["not_in_file"]

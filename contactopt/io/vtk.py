@@ -31,7 +31,8 @@ Reading
 velocities of the particles, and per contact the pair, normal, gap, ``mu``
 and forces (``r_n = normal_force``, ``r_t`` the projection of ``force`` on
 the tangent basis), exactly as written (floats are written with ``repr``).
-The file does not hold the rest, which takes its defaults: masses (density
+The title line holds the force unit (``meta["force_unit"]``; a file without
+it is read in N). The file does not hold the rest, which takes its defaults: masses (density
 2600), spins, loads, the cell's stress, and the boundary bodies' geometry and
 DOF kinds. A boundary body is rebuilt as a *fixed* planar wall through its
 contacts (the plane ``x_j - (R_j + gap) n`` with the contacts' common normal;
@@ -134,7 +135,7 @@ def write_vtk(network: ContactNetwork, path: PathLike) -> Path:
     def write(fh: IO[Any]) -> None:
         fh.write("# vtk DataFile Version 3.0\n")
         fh.write(f"contactopt network: {network.n_particles} particles, {network.n_contacts} contacts, "
-                 f"{network.dim}D\nASCII\nDATASET POLYDATA\n")
+                 f"forces in {network.force_unit}, {network.dim}D\nASCII\nDATASET POLYDATA\n")
         fh.write(f"POINTS {x.shape[0]} double\n")
         for row in x:
             fh.write(" ".join(repr(float(v)) for v in row) + "\n")
@@ -282,7 +283,12 @@ def read_vtk(path: PathLike, *, cell: PeriodicCell | None = None) -> ContactNetw
                "boundary bodies without contacts"]
     if cell is not None:
         missing.append("cell (given as cell=)")
-    meta = {"format": "vtk", "source": str(vtk.path), "not_in_file": missing}
+    meta: dict[str, Any] = {"format": "vtk", "source": str(vtk.path), "not_in_file": missing}
+    unit = re.search(r"forces in (\S+),", vtk.title)
+    if unit is not None:
+        meta["force_unit"] = unit.group(1)
+    else:  # written before the title held the unit
+        missing.append("force unit (N assumed)")
     try:
         net = ContactNetwork(x, radii, pairs, velocities=vel, ids=ids, boundaries=boundaries, normals=normals,
                              points=points, gaps=gaps, mu=mu, shifts=shifts, cell=cell, meta=meta)
