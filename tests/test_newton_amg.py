@@ -183,7 +183,6 @@ def test_factorisation_keeps_the_dense_rows_of_a_periodic_cell_cheap():
     symmetric minimum-degree ordering keeps them last: the factor solves to round-off with less fill than
     scipy's default ordering."""
     from contactopt.static.newton_amg import _factorise
-    from contactopt.static.problem import StaticProblem
 
     net = library.random_network(n=216, dim=3, seed=1, mu=0.4, boundary="periodic")
     H = StaticProblem.from_network(net, friction=True).H.tocsr()

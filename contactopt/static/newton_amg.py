@@ -268,38 +268,34 @@ class _Laplacian:
         self.info["amg_setups"] += 1
         self.info["seconds"]["amg_setup"] += time.perf_counter() - t0
 
-    def _cg(self, b: NDArray[np.float64], rtol: float) -> tuple[NDArray[np.float64], int, bool]:
-        t0 = time.perf_counter()
+    def _pcg(self, b: NDArray[np.float64], rtol: float, M: Any, maxiter: int) -> tuple[NDArray[np.float64], int, bool]:
+        """CG on ``A`` preconditioned by ``M``: the iterate, the iterations (added to ``info``), convergence."""
+        assert self.A is not None
         count = [0]
 
         def tick(_: Any) -> None:
             count[0] += 1
 
-        x, flag = spla.cg(self.A, b, rtol=rtol, M=self.ml.aspreconditioner(cycle="V"), maxiter=self.max_cg,
-                          callback=tick)
-        self.info["seconds"]["cg"] += time.perf_counter() - t0
+        x, flag = spla.cg(self.A, b, rtol=rtol, M=M, maxiter=maxiter, callback=tick)
         self.info["cg_iterations"] += count[0]
         return np.asarray(x), count[0], flag == 0
+
+    def _cg(self, b: NDArray[np.float64], rtol: float) -> tuple[NDArray[np.float64], int, bool]:
+        t0 = time.perf_counter()
+        out = self._pcg(b, rtol, self.ml.aspreconditioner(cycle="V"), self.max_cg)
+        self.info["seconds"]["cg"] += time.perf_counter() - t0
+        return out
 
     def _direct(self, b: NDArray[np.float64], rtol: float) -> NDArray[np.float64]:
         """``A^-1 b`` to ``rtol`` by CG preconditioned with the LU factors of an earlier ``A`` (the iterations
         :data:`REFACTOR_CG` allows), else exactly by the factors of this ``A``, kept for the next ones."""
         assert self.A is not None
         t0 = time.perf_counter()
-        x = None
+        ok = False
         if self.lu is not None:
-            count = [0]
-
-            def tick(_: Any) -> None:
-                count[0] += 1
-
             pre = spla.LinearOperator(self.A.shape, matvec=self.lu.solve, dtype=float)
-            budget = max(REFACTOR_CG, int(0.25 * self.lu_cost))
-            x, flag = spla.cg(self.A, b, rtol=rtol, M=pre, maxiter=budget, callback=tick)
-            self.info["cg_iterations"] += count[0]
-            if flag != 0:
-                x = None
-        if x is None:
+            x, _, ok = self._pcg(b, rtol, pre, max(REFACTOR_CG, int(0.25 * self.lu_cost)))
+        if not ok:
             self.lu = _factorise(self.A)
             x = self.lu.solve(b)
             self.lu_cost = _factorisation_cost(self.lu, self.A)
