@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from contactopt.errors import OptionError
+from contactopt.errors import NetworkError, OptionError
 from contactopt.md.contact_law import ContactLaw, contact_time, hertz_damping, hertz_restitution
 from contactopt.md.simulation import new_state, run
 
@@ -95,3 +95,27 @@ def test_bad_law_names():
         ContactLaw(normal="hooke")
     with pytest.raises(OptionError, match="e_n: must be in"):
         ContactLaw(e_n=0.0)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(positions=[[0.0, 0.0], [np.nan, 0.0], [3.0, 0.0]]), r"positions: 1 NaN/inf value\(s\), first at index \(1, 0\)"),
+    (dict(radii=[1.0, np.nan, 1.0]), r"radii: 1 NaN/inf value\(s\), first at index \(1,\)"),
+    (dict(radii=[1.0, -1.0, 1.0]), r"radii: particle 1 has radius -1.0; every radius must be > 0"),
+    (dict(masses=[1.0, 1.0, 0.0]), r"masses: particle 2 has mass 0.0; every mass must be > 0"),
+    (dict(velocities=[[np.inf, 0.0], [0.0, 0.0], [0.0, 0.0]]), r"velocities: 1 NaN/inf value\(s\), first at index \(0, 0\)"),
+    (dict(velocities=[[0.0, 0.0], [0.0, 0.0]]), r"velocities: expected shape \(3, 2\), got \(2, 2\)"),
+    (dict(spins=[0.0, np.nan, 0.0]), r"spins: 1 NaN/inf value\(s\), first at index \(1, 0\)"),
+    (dict(gravity=[0.0, np.nan]), r"gravity: 1 NaN/inf value\(s\)"),
+    (dict(positions=[[0.0, 0.0], [3.0, 0.0], [0.0, 0.0]]),
+     r"positions: particles 0 and 2 have the same centre \[0.0, 0.0\]; a contact between them would have no normal"),
+    (dict(positions=[[0.5, 0.5], [3.0, 0.0], [10.5, 0.5]], box=([0.0, 0.0], [10.0, 10.0]), periodic=[True, True]),
+     r"positions: particles 0 and 2 have the same centre \[0.5, 0.5\] \(modulo the periodic box\)"),
+])
+def test_bad_particles_are_refused_with_what_and_where(kwargs, match):
+    # before: NaN positions and inf velocities ran to NaN states, coincident centres raised a bare
+    # ZeroDivisionError from the compiled pair loop
+    args = dict(positions=[[0.0, 0.0], [1.9, 0.0], [3.8, 0.0]], radii=[1.0, 1.0, 1.0])
+    args.update(kwargs)
+    law = ContactLaw("linear", 1e5, 0.2, mu=0.4)
+    with pytest.raises(NetworkError, match=match):
+        new_state(args.pop("positions"), args.pop("radii"), law_pp=law, **args)

@@ -31,9 +31,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import NetworkError, OptionError
+from ..network import _arr
 from .boundaries import CylinderWall, PlaneWall, install_walls
 from .contact_law import ContactLaw, contact_time
 from .forces import elastic_energy
@@ -91,6 +92,40 @@ def check_time_step(state: MDState, dt: float, v_ref: float = HERTZ_REF_SPEED) -
             f"and the step must not exceed t_c / {MIN_STEPS_PER_CONTACT} = {t_c / MIN_STEPS_PER_CONTACT:.4g} s "
             f"(default t_c / {STEPS_PER_CONTACT} = {t_c / STEPS_PER_CONTACT:.4g} s); lower dt or k_n"
         )
+
+
+def _positive(arr: NDArray[np.float64], name: str, what: str) -> NDArray[np.float64]:
+    """``arr``, or a NetworkError naming its first entry that is not > 0."""
+    bad = np.flatnonzero(arr <= 0)
+    if bad.size:
+        raise NetworkError(f"{name}: particle {int(bad[0])} has {what} {arr[bad[0]]}; every {what} must be > 0")
+    return arr
+
+
+def _rows(value: ArrayLike, name: str, n: int, k: int) -> NDArray[np.float64]:
+    """``value`` as a finite ``(n, k)`` array (flat input of ``n k`` entries is accepted)."""
+    arr = np.asarray(value, dtype=float)
+    if arr.size != n * k:
+        raise NetworkError(f"{name}: expected shape ({n}, {k}), got {arr.shape}")
+    return _arr(arr.reshape(n, k), name, (n, k))
+
+
+def _check_distinct_centres(x: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64],
+                            periodic: NDArray[np.bool_]) -> None:
+    """Raise NetworkError if two particles have the same centre (periodic axes: the same point modulo the box).
+
+    A contact between them has no normal: the pair loop would divide by a zero distance.
+    """
+    key = x.copy()
+    for a in np.flatnonzero(periodic):
+        key[:, a] = np.mod(x[:, a] - lo[a], hi[a] - lo[a])
+    order = np.lexsort(key.T[::-1])
+    same = np.flatnonzero(np.all(key[order[1:]] == key[order[:-1]], axis=1))
+    if same.size:
+        i, j = sorted((int(order[same[0]]), int(order[same[0] + 1])))
+        raise NetworkError(f"positions: particles {i} and {j} have the same centre {x[i].tolist()}"
+                           f"{' (modulo the periodic box)' if np.any(x[i] != x[j]) else ''}; "
+                           "a contact between them would have no normal")
 
 
 def new_state(
@@ -157,37 +192,36 @@ def new_state(
     Raises
     ------
     NetworkError, OptionError
-        On malformed input or an unstable time step.
+        On malformed input (wrong shapes; NaN or inf in positions, radii,
+        masses, velocities, spins, box or gravity; radii or masses not > 0;
+        two particles with the same centre) or an unstable time step.
     """
-    x = np.array(positions, dtype=float)
-    if x.ndim != 2 or x.shape[1] not in (2, 3):
+    x = _arr(positions, "positions", (None, None))
+    if x.shape[1] not in (2, 3):
         raise NetworkError(f"positions: expected shape (n, 2) or (n, 3), got {x.shape}")
     n, d = x.shape
-    rad = np.array(radii, dtype=float)
-    if rad.shape != (n,) or np.any(rad <= 0):
-        raise NetworkError(f"radii: expected {n} positive values, got shape {rad.shape}")
+    rad = _positive(_arr(radii, "radii", (n,)), "radii", "radius")
     if masses is None:
         vol = np.pi * rad**2 if d == 2 else 4.0 / 3.0 * np.pi * rad**3
         m = density * vol
     else:
-        m = np.array(masses, dtype=float)
-        if m.shape != (n,) or np.any(m <= 0):
-            raise NetworkError(f"masses: expected {n} positive values, got shape {m.shape}")
+        m = _positive(_arr(masses, "masses", (n,)), "masses", "mass")
     inertia = (0.5 if d == 2 else 0.4) * m * rad**2
     nr = 1 if d == 2 else 3
-    v = np.zeros((n, d)) if velocities is None else np.array(velocities, dtype=float).reshape(n, d)
-    w = np.zeros((n, nr)) if spins is None else np.array(spins, dtype=float).reshape(n, nr)
+    v = np.zeros((n, d)) if velocities is None else _rows(velocities, "velocities", n, d)
+    w = np.zeros((n, nr)) if spins is None else _rows(spins, "spins", n, nr)
     if box is None:
         lo, hi = x.min(axis=0) - rad.max(), x.max(axis=0) + rad.max()
     else:
-        lo, hi = np.array(box[0], dtype=float), np.array(box[1], dtype=float)
+        lo, hi = _arr(box[0], "box[0]", (d,)), _arr(box[1], "box[1]", (d,))
     per = np.zeros(d, dtype=bool) if periodic is None else np.array(periodic, dtype=bool)
+    _check_distinct_centres(x, lo, hi, per)
     if shear_rate != 0.0 and not (per[0] and per[1]):
         raise OptionError("shear_rate: Lees-Edwards shear needs axes 0 and 1 periodic")
     if kernel not in KERNELS:
         raise OptionError(f"kernel: unknown kernel {kernel!r}; expected one of {KERNELS}")
     threads = check_threads(threads, kernel)
-    g = np.zeros(d) if gravity is None else np.array(gravity, dtype=float)
+    g = np.zeros(d) if gravity is None else _arr(gravity, "gravity", (d,))
     state = MDState(
         x=x, v=v, w=w, radius=rad, mass=m, inertia=inertia, law_pp=law_pp, law_pw=law_pw or law_pp,
         dt=1.0, box_lo=lo, box_hi=hi, periodic=per, integrator=integrator,
