@@ -119,3 +119,22 @@ def test_bad_particles_are_refused_with_what_and_where(kwargs, match):
     law = ContactLaw("linear", 1e5, 0.2, mu=0.4)
     with pytest.raises(NetworkError, match=match):
         new_state(args.pop("positions"), args.pop("radii"), law_pp=law, **args)
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "auto"])
+def test_a_run_that_blows_up_stops_and_names_the_particle(kernel, tmp_path):
+    law = ContactLaw("linear", 1e5, 0.2, mu=0.4)
+    st = new_state([[0.0, 0.0], [1.9, 0.0], [3.8, 0.0]], [1.0, 1.0, 1.0], law_pp=law, kernel=kernel)
+    ck = tmp_path / "ck.npz"
+    run(st, 20, checkpoint=ck, checkpoint_every=10)
+    st.v[1, 0] = np.nan  # what an unstable step leaves behind
+    # within one block the NaN reaches the particles in contact with particle 1 (compiled blocks)
+    msg = r"MD state at step 30: the position of particle [0-2] is \[nan, [^]]*\] \([1-3] of 3 not finite\)"
+    with pytest.raises(FloatingPointError, match=msg):
+        run(st, 50, checkpoint=ck, checkpoint_every=10)
+    from contactopt.md.state import load_checkpoint
+    assert np.all(np.isfinite(load_checkpoint(ck).v))  # the last checkpoint is the last finite state
+    st = new_state([[0.0, 0.0], [1.9, 0.0], [3.8, 0.0]], [1.0, 1.0, 1.0], law_pp=law, kernel=kernel)
+    st.x[2, 1] = np.inf  # an infinite coordinate must not reach the cell list
+    with pytest.raises(FloatingPointError, match=r"the position of particle 2 is \[3.8\d*, inf\]"):
+        run(st, 50)

@@ -155,9 +155,16 @@ def _cell_list_pairs(state: MDState) -> NDArray[np.int64]:
 
 
 def rebuild(state: MDState) -> None:
-    """Rebuild the Verlet list in place (wrap, find candidates, carry history over)."""
+    """Rebuild the Verlet list in place (wrap, find candidates, carry history over).
+
+    Raises
+    ------
+    FloatingPointError
+        If a position or velocity is not finite (:meth:`MDState.check_finite`).
+    """
     from .kernels import pair_geometry
 
+    state.check_finite()  # the cell list must not see infinite coordinates
     wrap_positions(state)
     n, d = state.n, state.dim
     cand = _candidate_pairs(state)

@@ -332,6 +332,13 @@ def run(
         Write a checkpoint to ``checkpoint`` every ``checkpoint_every`` steps and
         when interrupted.
 
+    Raises
+    ------
+    FloatingPointError
+        If the state stops being finite (:meth:`MDState.check_finite`,
+        looked at after every block of at most ``BLOCK_STEPS`` steps); the
+        last checkpoint written is the last finite state.
+
     Notes
     -----
     Every decision depends on ``state.step`` only, so a run resumed from a
@@ -350,6 +357,7 @@ def run(
                 # up to the next step at which something is reported, saved or tested
                 k = min([n_steps - done, BLOCK_STEPS] + [p - state.step % p for p in periods])
                 advance(state, k)
+                state.check_finite()
                 done += k
                 s = state.step
                 if progress_every and s % progress_every == 0:

@@ -217,6 +217,26 @@ class MDState:
         """Total linear momentum of the particles."""
         return np.sum(self.mass[:, None] * self.v, axis=0)
 
+    def check_finite(self) -> None:
+        """Raise FloatingPointError naming the first particle or wall whose position, velocity or spin is NaN or inf.
+
+        A run that blew up (a time step too large for the stiffness, an extreme
+        velocity or load) would otherwise go on with NaN, or hand infinite
+        coordinates to the cell list.
+        """
+        for name, what in (("x", "position"), ("v", "velocity"), ("w", "spin"), ("wall_s", "wall coordinate"),
+                           ("wall_v", "wall velocity")):
+            arr = getattr(self, name)
+            finite = np.isfinite(arr)
+            bad = np.flatnonzero(~(finite.all(axis=1) if arr.ndim == 2 else finite))
+            if bad.size:
+                k = int(bad[0])
+                owner = f"wall {self.wall_names[k]!r}" if name.startswith("wall") else f"particle {k}"
+                raise FloatingPointError(
+                    f"MD state at step {self.step}: the {what} of {owner} is {arr[k].tolist()} ({bad.size} of "
+                    f"{arr.shape[0]} not finite); the run blew up: lower the "
+                    "time step, or look for an extreme velocity, load or stiffness")
+
 
 _SCALARS = ("dt", "integrator", "skin", "kernel", "threads", "cyl_radius", "shear_rate", "le_offset", "le_ref", "time",
             "step", "n_rebuilds", "phase", "phase_step", "cd_theta", "cd_method", "cd_tol", "cd_max_iter",
