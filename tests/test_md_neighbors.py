@@ -15,7 +15,7 @@ pytestmark = pytest.mark.skipif(not numba_available(), reason="numba not install
 
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("periodic", ["all", "none", "first"])
-@pytest.mark.parametrize("cells", [2, 5])
+@pytest.mark.parametrize("cells", [2, 3, 5])  # 2: images of adjacent cells coincide (all adjacent cells searched); 3, 5: forward half
 def test_cell_list_equals_kdtree(dim, periodic, cells):
     rng = np.random.default_rng(10 * dim + cells)
     r_max, skin = 1.0, 0.3

@@ -227,6 +227,8 @@ class MDState:
         for name, what in (("x", "position"), ("v", "velocity"), ("w", "spin"), ("wall_s", "wall coordinate"),
                            ("wall_v", "wall velocity")):
             arr = getattr(self, name)
+            if np.isfinite(np.sum(arr)):  # one pass: a NaN or inf entry makes the sum NaN or inf
+                continue
             finite = np.isfinite(arr)
             bad = np.flatnonzero(~(finite.all(axis=1) if arr.ndim == 2 else finite))
             if bad.size:
