@@ -27,13 +27,15 @@ on the periodic packing Hertz--Mindlin (contactopt ``"hertz"`` with the modulus
 that gives the linear force at the mean overlap, e_n and mu of the protocol;
 LAMMPS ``pair_style granular`` ``hertz/material`` with E = 2 E*, Poisson 0,
 ``damping tsuji`` with the restitution whose alpha is contactopt's beta,
-``tangential mindlin`` with k_t = 2 kt_ratio E* and gamma_t/gamma_n = damping_t);
+``tangential mindlin`` with k_t = 2 kt_ratio E* and gamma_t/gamma_n = damping_t),
+and the same Hertz law without friction (contactopt tangential ``"none"``, LAMMPS
+``tangential linear_nohistory 0 0``: no tangential force and no history in either);
 the time step of contactopt's state, skin 0.2 mean radius in both. The two engines
 alternate ``--repeats`` times (contactopt, LAMMPS, contactopt, ...); the best
 of each is kept. The packings are generated once and kept in ``--cache``.
 
 Usage: ``python benchmarks/md_throughput.py [--cases lattice,protocol] [--large] [--steps S]
-[--no-lammps] [--protocols isotropic,isotropic_2d,biaxial] [--laws friction,frictionless,hertz] [--repeats K]
+[--no-lammps] [--protocols isotropic,isotropic_2d,biaxial] [--laws friction,frictionless,hertz,hertz_frictionless] [--repeats K]
 [--cache DIR] [--sizes 4000,...]`` (``--large`` adds N = 64 000 and 128 000 to the scaling sweep).
 Writes ``benchmarks/results/md_throughput.json`` (the sections of the cases run replace those of
 the file, the others are kept).
@@ -219,12 +221,13 @@ def protocol_state(name: str, n: int, cache: Path) -> MDState:
 
 def protocol_laws(name: str, law: str, final: MDState) -> tuple[ContactLaw, ContactLaw]:
     """The protocol's laws (``law``: ``friction``, ``frictionless``) or ``hertz``: Hertz--Mindlin with the
-    protocol's e_n, mu and the modulus that gives the linear force at the packing's mean overlap."""
+    protocol's e_n, mu and the modulus that gives the linear force at the packing's mean overlap
+    (``hertz_frictionless``: the same Hertz law without a tangential force)."""
     proto = PACKINGS[name]()
     pp, pw = proto.laws() if hasattr(proto, "laws") else (proto.law(), proto.law())
-    if law == "frictionless":
+    if law in ("frictionless", "hertz_frictionless"):
         pp = replace(pp, mu=0.0, tangential="none")
-    elif law == "hertz":
+    if law in ("hertz", "hertz_frictionless"):
         on = final.overlap > 0
         i, j = final.pairs[on, 0], final.pairs[on, 1]
         r_eff = final.radius[i] * final.radius[j] / (final.radius[i] + final.radius[j])
@@ -260,8 +263,11 @@ def lammps_styles(st: MDState) -> tuple[str, list[str]]:
         # LAMMPS makes tsuji's alpha from a restitution: the one whose alpha is contactopt's beta
         beta = float(pp.params()[P_DAMP])
         e_lmp = float(brentq(lambda e: _tsuji_alpha(e) - beta, 1e-6, 1.0))
-        coeff = (f"pair_coeff * * hertz/material {2.0 * pp.k_n!r} {e_lmp!r} 0.0 tangential mindlin "
-                 f"{2.0 * pp.kt_ratio * pp.k_n!r} {pp.damping_t!r} {pp.mu!r} damping tsuji")
+        if pp.tangential == "none" or pp.mu == 0:  # no tangential force and no history in either engine
+            tangential = "tangential linear_nohistory 0.0 0.0"
+        else:
+            tangential = f"tangential mindlin {2.0 * pp.kt_ratio * pp.k_n!r} {pp.damping_t!r} {pp.mu!r}"
+        coeff = f"pair_coeff * * hertz/material {2.0 * pp.k_n!r} {e_lmp!r} 0.0 {tangential} damping tsuji"
         return " ".join(flags), ["pair_style granular", coeff]
     m = float(np.mean(st.mass))
     prm = pp.params()
@@ -364,7 +370,7 @@ def protocol_cases(args: argparse.Namespace, results: dict[str, object]) -> None
     for name in args.protocols.split(","):
         for n in args.sizes:
             for law in args.laws.split(","):
-                if law == "hertz" and name == "biaxial":
+                if law.startswith("hertz") and name == "biaxial":
                     continue  # its walls would need LAMMPS's granular walls
                 key = f"{name}_{n}_{law}"
                 steps = max(100, int(args.steps * 4000 / n))
@@ -462,8 +468,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3, help="alternations of the two engines (best of each kept)")
     ap.add_argument("--protocols", default="isotropic,isotropic_2d,biaxial",
                     help=f"protocol cases: which packings, of {', '.join(PACKINGS)}")
-    ap.add_argument("--laws", default="friction,frictionless,hertz",
-                    help="protocol cases: friction, frictionless (linear), hertz (the periodic packings only)")
+    ap.add_argument("--laws", default="friction,frictionless,hertz,hertz_frictionless",
+                    help="protocol cases: friction, frictionless (linear), hertz, hertz_frictionless (the periodic "
+                         "packings only)")
     ap.add_argument("--sizes", default="4000", help="protocol cases: particle numbers, comma-separated")
     ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "contactopt_md_packings"),
                     help="protocol cases: where the generated packings are kept")
