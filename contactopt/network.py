@@ -61,6 +61,15 @@ def _arr(value: ArrayLike, name: str, shape: tuple[int | None, ...], dtype: Any 
     return arr
 
 
+def _positive(arr: NDArray[np.float64], name: str, what: str) -> NDArray[np.float64]:
+    """``arr``, or a NetworkError naming its first entry that is not > 0 (``what``: the quantity of one particle)."""
+    bad = np.flatnonzero(arr <= 0)
+    if bad.size:
+        raise NetworkError(f"{name}: particle {int(bad[0])} has {what} {arr[bad[0]]}; {name} must be > 0 "
+                           f"({bad.size} bad value(s))")
+    return arr
+
+
 def _int_arr(value: ArrayLike, name: str, shape: tuple[int | None, ...]) -> NDArray[np.int64]:
     """:func:`_arr` for integer data: integer input is kept exact, float input must be finite and integral."""
     if np.issubdtype(np.asarray(value).dtype, np.integer):
@@ -226,13 +235,7 @@ class ContactNetwork:
         if x.shape[1] not in (2, 3):
             raise NetworkError(f"positions: dimension must be 2 or 3, got shape {x.shape}")
         n_p, d = x.shape
-        rad = _arr(radii, "radii", (n_p,))
-        bad = np.flatnonzero(rad <= 0)
-        if bad.size:
-            raise NetworkError(
-                f"radii: particle {int(bad[0])} has radius {rad[bad[0]]}; radii must be > 0 "
-                f"({bad.size} bad value(s))"
-            )
+        rad = _positive(_arr(radii, "radii", (n_p,)), "radii", "radius")
         if masses is None:
             if not (np.isfinite(density) and density > 0):
                 raise NetworkError(f"density: must be positive and finite, got {density}")
@@ -240,9 +243,7 @@ class ContactNetwork:
             m = density * vol
         else:
             m = _arr(masses, "masses", (n_p,))
-        bad = np.flatnonzero(m <= 0)
-        if bad.size:
-            raise NetworkError(f"masses: particle {int(bad[0])} has mass {m[bad[0]]}; masses must be > 0")
+        _positive(m, "masses", "mass")
         if inertia is None:
             inert = (0.5 if d == 2 else 0.4) * m * rad**2
         else:

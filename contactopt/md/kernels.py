@@ -171,6 +171,16 @@ def pair_forces_numpy(
         torque[:, a] += np.bincount(pj, weights=tj[:, a], minlength=n_p) + np.bincount(pi, weights=ti[:, a], minlength=n_p)
 
 
+def _one_shift(e: float, length: float, half: float) -> float:  # pragma: no cover - compiled, inlined
+    """Minimum image of a coordinate difference ``|e| < length`` along a periodic direction: one shift of
+    +-``length`` (``half = length / 2``), no division."""
+    if e > half:
+        return e - length
+    if e < -half:
+        return e + length
+    return e
+
+
 def _pair_range_loop(
     a0: int,
     a1: int,
@@ -231,20 +241,11 @@ def _pair_range_loop(
             if periodic[0]:
                 dx -= lx * np.rint(dx / lx)
         if px:
-            if dx > hx:
-                dx -= lx
-            elif dx < -hx:
-                dx += lx
+            dx = _one_shift_jit(dx, lx, hx)
         if py:
-            if dy > hy:
-                dy -= ly
-            elif dy < -hy:
-                dy += ly
+            dy = _one_shift_jit(dy, ly, hy)
         if pz:
-            if dz > hz:
-                dz -= lz
-            elif dz < -hz:
-                dz += lz
+            dz = _one_shift_jit(dz, lz, hz)
         r2 = dx * dx + dy * dy + dz * dz
         ri = radius[i]
         rj = radius[j]
@@ -873,20 +874,11 @@ def _cell_pairs_loop(x: NDArray[np.float64], radius: NDArray[np.float64], skin: 
                     ey = xs[m, 1] - xi1
                     ez = xs[m, 2] - xi2
                     if px:
-                        if ex > hx:
-                            ex -= lx
-                        elif ex < -hx:
-                            ex += lx
+                        ex = _one_shift_jit(ex, lx, hx)
                     if py:
-                        if ey > hy:
-                            ey -= ly
-                        elif ey < -hy:
-                            ey += ly
+                        ey = _one_shift_jit(ey, ly, hy)
                     if pz:
-                        if ez > hz:
-                            ez -= lz
-                        elif ez < -hz:
-                            ez += lz
+                        ez = _one_shift_jit(ez, lz, hz)
                     cut = ri + rs[m]
                     if ex * ex + ey * ey + ez * ez < cut * cut:
                         if count >= cap:
@@ -1004,6 +996,7 @@ _LOOPS: dict[str, Callable[..., Any]] = {"pair_range": _pair_range_loop, "pair":
 _COMPILED: dict[str, Callable[..., Any]] = {}
 # what _verlet_block_loop calls: the compiled loops once compile_all has run (numba resolves them when it
 # compiles the block; the block lives in this file so that numba's cache of it expires with the loops')
+_one_shift_jit: Callable[..., float] = _one_shift
 _pair_range_jit: Callable[..., Any] = _pair_range_loop
 _pair_jit: Callable[..., Any] = _pair_forces_loop
 _pair_par_jit: Callable[..., Any] = _pair_forces_par_loop
@@ -1049,6 +1042,7 @@ def compiled(name: str) -> Callable[..., Any]:
             # then fuse differently, and runs by blocks would no longer equal runs step by step
             _COMPILED[f"{key}_par"] = numba.njit(nogil=True, parallel=True)(_LOOPS[key])
         g = globals()
+        g["_one_shift_jit"] = numba.njit(inline="always")(_one_shift)  # inlined into the loops that call it
         for key in ("pair_range", "pair", "pair_par", "wall", "drift", "kick", "gravity", "drift_par", "kick_par",
                     "gravity_par", "walls_first", "walls_second"):
             g[f"_{key}_jit"] = _COMPILED[key]

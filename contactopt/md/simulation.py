@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import NetworkError, OptionError
-from ..network import _arr
+from ..network import _arr, _positive
 from .boundaries import CylinderWall, PlaneWall, install_walls
 from .contact_law import ContactLaw, contact_time
 from .forces import elastic_energy
@@ -92,14 +92,6 @@ def check_time_step(state: MDState, dt: float, v_ref: float = HERTZ_REF_SPEED) -
             f"and the step must not exceed t_c / {MIN_STEPS_PER_CONTACT} = {t_c / MIN_STEPS_PER_CONTACT:.4g} s "
             f"(default t_c / {STEPS_PER_CONTACT} = {t_c / STEPS_PER_CONTACT:.4g} s); lower dt or k_n"
         )
-
-
-def _positive(arr: NDArray[np.float64], name: str, what: str) -> NDArray[np.float64]:
-    """``arr``, or a NetworkError naming its first entry that is not > 0."""
-    bad = np.flatnonzero(arr <= 0)
-    if bad.size:
-        raise NetworkError(f"{name}: particle {int(bad[0])} has {what} {arr[bad[0]]}; every {what} must be > 0")
-    return arr
 
 
 def _rows(value: ArrayLike, name: str, n: int, k: int) -> NDArray[np.float64]:
@@ -193,7 +185,8 @@ def new_state(
     ------
     NetworkError, OptionError
         On malformed input (wrong shapes; NaN or inf in positions, radii,
-        masses, velocities, spins, box or gravity; radii or masses not > 0;
+        masses, velocities, spins, box or gravity; radii, masses or density
+        not > 0;
         two particles with the same centre) or an unstable time step.
     """
     x = _arr(positions, "positions", (None, None))
@@ -202,6 +195,8 @@ def new_state(
     n, d = x.shape
     rad = _positive(_arr(radii, "radii", (n,)), "radii", "radius")
     if masses is None:
+        if not (np.isfinite(density) and density > 0):
+            raise NetworkError(f"density: must be positive and finite, got {density}")
         vol = np.pi * rad**2 if d == 2 else 4.0 / 3.0 * np.pi * rad**3
         m = density * vol
     else:
